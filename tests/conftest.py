@@ -1,0 +1,21 @@
+"""Test-session setup: runs before any test module is imported, so before anything compiles.
+
+- JAX's persistent compilation cache in <repo>/.jax_cache (or $JAX_COMPILATION_CACHE_DIR), every entry
+  kept, so a second run of the suite skips XLA compilation (tracing is never cached).
+- Tests run on the CPU unless JAX_PLATFORMS says otherwise, so results do not depend on which
+  accelerator a machine happens to have.
+"""
+
+import os
+import pathlib
+
+os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+import jax  # noqa: E402  (the environment above must be set before JAX initialises)
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+CACHE_DIR = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(REPO / ".jax_cache")
+
+jax.config.update("jax_compilation_cache_dir", CACHE_DIR)
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
