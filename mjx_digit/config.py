@@ -20,3 +20,63 @@ class TerrainConfig:
     x_start: float = -2.0  # m, world x of the field's first column
     z_range: float = 6.0  # m, heights representable are [-z_range, +z_range]
     base: float = 0.5  # m, thickness of the solid below the field's lowest point
+    flat_landing: float = 0.5  # m, every family is flat (z = 0) for x < flat_landing (robot starts at x = 0)
+    segment_length: float = 1.5  # m, length of each slope segment of the `varying` family
+
+
+@dataclasses.dataclass(frozen=True)
+class ARSConfig:
+    """Augmented Random Search V2-t (see ars.py). Defaults for step size, noise and episode length are
+    the paper's (Section IV: learning rate 0.03, noise 0.04, 15 000 simulation steps)."""
+
+    step_size: float = 0.03  # alpha of the V2-t update
+    noise: float = 0.04  # nu, exploration noise of the perturbations
+    episode_seconds: float = 7.5  # simulated time of one episode (15 000 steps at 2 kHz)
+    step_seconds: float = 0.0005  # duration of one env step, the unit of RolloutResult.lengths
+    directions: int = 64  # K perturbation directions per iteration
+    top: int = 32  # b best directions used in the update
+    episodes_per_direction: int = 8  # E episodes per perturbed policy (2 K E rollouts per iteration)
+    optimizer: str = "sgd"  # "sgd" (plain ARS) or "adam"
+    normalize_observations: bool = True  # running mean/std normaliser of V2 (off: mean 0, std 1)
+    obs_std_floor: float = 1e-3  # lower bound of the normaliser's std
+    nan_return: float | None = None  # return of a NaN rollout; None: the batch's lowest finite return
+    seed: int = 0
+    iterations: int = 100
+    checkpoint_every: int = 10  # iterations between checkpoints (the last iteration is always saved)
+    checkpoints_kept: int = 3
+
+    def __post_init__(self) -> None:
+        positive = ("step_size", "noise", "episode_seconds", "step_seconds", "directions", "top",
+                    "episodes_per_direction", "obs_std_floor", "checkpoint_every", "checkpoints_kept")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"ARSConfig.{name} must be positive, got {getattr(self, name)!r}")
+        if self.iterations < 0:
+            raise ValueError(f"ARSConfig.iterations must be >= 0, got {self.iterations}")
+        if self.top > self.directions:
+            raise ValueError(f"ARSConfig.top ({self.top}) exceeds directions ({self.directions})")
+        if self.optimizer not in ("sgd", "adam"):
+            raise ValueError(f"ARSConfig.optimizer must be 'sgd' or 'adam', got {self.optimizer!r}")
+
+    @property
+    def episode_steps(self) -> int:
+        """Env steps of a full episode (a rollout of this length survived)."""
+        return round(self.episode_seconds / self.step_seconds)
+
+    @property
+    def rollouts(self) -> int:
+        """P, rollouts per iteration: 2 signs x directions x episodes_per_direction."""
+        return 2 * self.directions * self.episodes_per_direction
+
+
+@dataclasses.dataclass(frozen=True)
+class StandConfig:
+    """Joint PD hold at the `stand` keyframe (order of model.ACTUATED, same for both legs).
+
+    The legs carry the series shin spring, so the knee must be stiff: with knee Kp 1000 the differential
+    leg compliance let the robot sway sideways and fall (`experiments/` has no tuning log; the numbers
+    were found by 8-seed native runs, see assets/README.md). Toe roll needs Kp >= 200 for the same reason.
+    """
+
+    kp: tuple = (600.0, 100.0, 600.0, 2500.0, 600.0, 200.0)
+    kd: tuple = (15.0, 5.0, 15.0, 40.0, 7.5, 5.0)

@@ -1,0 +1,144 @@
+"""Loading the robot for native MuJoCo and MJX, and every name-to-index table of the code.
+
+Nothing else in mjx_digit hard-codes an index: the controller and the environment read qpos/qvel
+addresses, actuator ids, foot geoms, hip and toe sites and touch sensors from `indices()`, which is
+computed once from the model's names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import pathlib
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+
+ASSET_DIR = pathlib.Path(__file__).parent / "assets"
+MODEL_XML = ASSET_DIR / "digit.xml"
+
+SIDES = ("left", "right")
+SIDE_SIGN = (1.0, -1.0)  # right joint = -left joint for a mirror-symmetric pose
+LEG_JOINTS = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "shin", "tarsus", "toe_pitch", "toe_roll")
+ACTUATED = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "toe_pitch", "toe_roll")
+GROUNDS = ("flat", "hfield")
+
+
+def model_sha256() -> str:
+    """Hash of the model file, stored in exported policies so they are not run on another robot."""
+    return hashlib.sha256(MODEL_XML.read_bytes()).hexdigest()
+
+
+def _hfield_xml(cfg) -> str:
+    """The model XML with the plane `floor` replaced by a heightfield geom of the terrain grid `cfg`."""
+    from mjx_digit import terrain  # terrain owns the grid <-> world-height mapping
+
+    root = ET.fromstring(MODEL_XML.read_text())
+    asset = root.find("asset")
+    ET.SubElement(
+        asset,
+        "hfield",
+        name="terrain",
+        nrow=str(cfg.nrow),
+        ncol=str(cfg.ncol),
+        size=" ".join(f"{v:.6g}" for v in terrain.hfield_asset_size(cfg)),
+    )
+    floor = root.find("worldbody/geom[@name='floor']")
+    floor.attrib.pop("size", None)
+    floor.set("type", "hfield")
+    floor.set("hfield", "terrain")
+    floor.set("pos", " ".join(f"{v:.6g}" for v in terrain.hfield_geom_pos(cfg)))
+    return ET.tostring(root, encoding="unicode")
+
+
+def load_mj_model(ground: str = "flat", terrain_cfg=None) -> mujoco.MjModel:
+    """The robot as a native `mujoco.MjModel`.
+
+    ground: "flat" (a plane) or "hfield" (a heightfield laid out by `terrain_cfg`, a
+    `config.TerrainConfig`, whose data terrain.py fills per batch member).
+    """
+    if ground not in GROUNDS:
+        raise ValueError(f"unknown ground {ground!r}; expected one of {', '.join(GROUNDS)}")
+    if ground == "flat":
+        return mujoco.MjModel.from_xml_path(str(MODEL_XML))
+    if terrain_cfg is None:
+        from mjx_digit.config import TerrainConfig
+
+        terrain_cfg = TerrainConfig()
+    return mujoco.MjModel.from_xml_string(_hfield_xml(terrain_cfg))
+
+
+def put_mjx(mj_model: mujoco.MjModel):
+    """The same model on the accelerator (`mjx.Model`)."""
+    from mujoco import mjx
+
+    return mjx.put_model(mj_model)
+
+
+@dataclasses.dataclass(frozen=True)
+class Indices:
+    """Addresses in the model, per side (row 0 left, row 1 right). All numpy int arrays."""
+
+    nq: int
+    nv: int
+    nu: int
+    leg_qpos: np.ndarray  # (2, 8) qpos address of each LEG_JOINTS joint
+    leg_qvel: np.ndarray  # (2, 8) qvel address
+    act_qpos: np.ndarray  # (2, 6) qpos address of each ACTUATED joint
+    act_qvel: np.ndarray  # (2, 6)
+    actuator: np.ndarray  # (2, 6) actuator id driving each ACTUATED joint
+    ctrl_limit: np.ndarray  # (2, 6) torque limit (N m)
+    foot_geom: np.ndarray  # (2,)
+    foot_body: np.ndarray  # (2,) the toe-roll body that carries the foot
+    hip_site: np.ndarray  # (2,) at the hip-pitch joint
+    toe_site: np.ndarray  # (2,) at the toe (ankle) joint
+    touch_adr: np.ndarray  # (2,) sensordata address of each foot's touch sensor
+    torso_body: int
+    floor_geom: int
+    stand_qpos: np.ndarray  # (nq,) the `stand` keyframe
+    side_sign: np.ndarray  # (2,) +1 left, -1 right
+
+
+def _indices(m: mujoco.MjModel) -> Indices:
+    def jid(name):
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    leg_j = np.array([[jid(f"{s}_{j}") for j in LEG_JOINTS] for s in SIDES])
+    act_j = np.array([[jid(f"{s}_{j}") for j in ACTUATED] for s in SIDES])
+    if (leg_j < 0).any():
+        raise RuntimeError("model is missing a leg joint named in model.LEG_JOINTS")
+    actuator = np.array(
+        [[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{s}_{j}") for j in ACTUATED] for s in SIDES]
+    )
+    if (actuator < 0).any() or (m.actuator_trnid[actuator, 0] != act_j).any():
+        raise RuntimeError("model actuators do not match model.ACTUATED")
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "stand")
+    touch = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{s}_foot_touch") for s in SIDES]
+    return Indices(
+        nq=m.nq,
+        nv=m.nv,
+        nu=m.nu,
+        leg_qpos=m.jnt_qposadr[leg_j],
+        leg_qvel=m.jnt_dofadr[leg_j],
+        act_qpos=m.jnt_qposadr[act_j],
+        act_qvel=m.jnt_dofadr[act_j],
+        actuator=actuator,
+        ctrl_limit=m.actuator_ctrlrange[actuator, 1].copy(),
+        foot_geom=np.array([m.geom(f"{s}_foot").id for s in SIDES]),
+        foot_body=np.array([m.body(f"{s}_toe_roll").id for s in SIDES]),
+        hip_site=np.array([m.site(f"{s}_hip").id for s in SIDES]),
+        toe_site=np.array([m.site(f"{s}_toe").id for s in SIDES]),
+        touch_adr=m.sensor_adr[touch],
+        torso_body=m.body("torso").id,
+        floor_geom=m.geom("floor").id,
+        stand_qpos=m.key_qpos[key].copy(),
+        side_sign=np.array(SIDE_SIGN),
+    )
+
+
+@functools.cache
+def indices() -> Indices:
+    """The index tables, computed once (they are the same for every ground variant)."""
+    return _indices(load_mj_model("flat"))
