@@ -14,7 +14,6 @@ install: $(STAMP)
 # Re-runs only when pyproject.toml changes or the environment is missing.
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON3) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test]'
 	@touch $@
 
