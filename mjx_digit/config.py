@@ -74,9 +74,50 @@ class StandConfig:
     """Joint PD hold at the `stand` keyframe (order of model.ACTUATED, same for both legs).
 
     The legs carry the series shin spring, so the knee must be stiff: with knee Kp 1000 the differential
-    leg compliance let the robot sway sideways and fall (`experiments/` has no tuning log; the numbers
-    were found by 8-seed native runs, see assets/README.md). Toe roll needs Kp >= 200 for the same reason.
+    leg compliance let the robot sway sideways and fall within 10 s in 4 of 8 seeded native runs; toe
+    roll needs Kp >= 200 for the same reason (Kp 40: falls even unperturbed).
     """
 
     kp: tuple = (600.0, 100.0, 600.0, 2500.0, 600.0, 200.0)
     kd: tuple = (15.0, 5.0, 15.0, 40.0, 7.5, 5.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlConfig:
+    """The gait controller of Section III-C and the trajectory of Section III-B.
+
+    Joint-space arrays are in the order of model.ACTUATED and serve both legs (mirrored joints).
+    Positions are toe (ankle-joint) positions relative to the hip-roll joint, in the torso frame,
+    "left-equivalent" (the right leg is mirrored y -> -y).
+    """
+
+    control_dt: float = 0.01  # s, rate of policy, trajectory, IK and contact logic (100 Hz)
+    step_frequency: float = 2.0  # Hz, phase tau advances by step_frequency * control_dt
+    touchdown_min_phase: float = 0.5  # a premature touchdown resets tau only after this phase
+    swing_height: float = 0.08  # m, h of the semi-ellipse
+    nominal_toe: tuple = (0.006, 0.029, -0.90)  # m, (x, y, z) of the ellipse centre with zero shifts
+    velocity_filter_tau: float = 0.05  # s, first-order filter on the torso velocity
+    # Swing-leg joint PD (hip roll, yaw, pitch, knee, toe pitch, toe roll)
+    swing_kp: tuple = (400.0, 100.0, 400.0, 1000.0, 200.0, 40.0)
+    swing_kd: tuple = (10.0, 5.0, 10.0, 25.0, 4.0, 1.0)
+    # Stance leg: knee and hip yaw PD; hip roll/pitch by torso regulation; ankle passive (zero gains)
+    stance_kp: tuple = (0.0, 100.0, 0.0, 2500.0, 0.0, 0.0)
+    stance_kd: tuple = (0.0, 5.0, 0.0, 40.0, 0.0, 0.0)
+    # Torso regulation (Section III-C, "Torso Regulation"): P/D on torso roll (hip roll) and pitch (hip pitch)
+    torso_kp: tuple = (600.0, 600.0)
+    torso_kd: tuple = (60.0, 60.0)
+    # Ankle regulation (Section III-C): constant offsets of our model, the analogues of the paper's
+    # 0.366 (Digit's 21.5 deg hip splay: ours has none, so 0) and 0.065 (toe-pitch ref - hip-pitch ref).
+    ankle_roll_offset: float = 0.0
+    ankle_pitch_offset: float = -0.1959
+    # Contact detection from the shin spring (Section II-C): F = k_shin * |deflection| / lever,
+    # lever calibrated by standing (235 N per foot at -0.0159 rad); hysteresis thresholds in N.
+    shin_stiffness: float = 6000.0
+    contact_lever: float = 0.405
+    contact_on: float = 120.0
+    contact_off: float = 50.0
+    # Support-plane estimate: first-order filter on the stance foot's roll/pitch, latched once per step
+    plane_filter_tau: float = 0.05
+    # Action limits (left-equivalent): step length, ellipse yaw, x', y', z'
+    action_low: tuple = (-0.40, -0.35, -0.25, -0.10, -0.08)
+    action_high: tuple = (0.40, 0.35, 0.25, 0.15, 0.06)
