@@ -1,0 +1,230 @@
+"""Leg kinematics of the Digit-class biped: the paper's inverse kinematics (Section II-B) and forward kinematics.
+
+Written once over an array namespace `xp` (`numpy` on the robot's computer, `jax.numpy` in training): every
+function is pure, has no Python control flow on values, and works under `jax.jit` / `jax.vmap`. Nothing here
+imports MuJoCo: the geometry and the fitted coefficients come from `assets/ik_coefficients.json`, written by
+`experiments/fit_ik.py` from the MuJoCo model.
+
+Frames and conventions
+----------------------
+- A foot target is the **toe (ankle) joint position relative to the hip-roll joint point** (the origin of the
+  `<side>_hip_roll` body), **expressed in the torso (pelvis) frame**, in metres; shape (..., 3).
+- Joint values are Digit's own readings (the model's joint `ref`s are the standing values), ordered as
+  `IK_JOINTS` = (hip_roll, hip_yaw, hip_pitch, knee); shape (..., 4). The shin spring is taken at rest
+  (shin = 0) and the tarsus follows the knee through the Achilles coupling (`tarsus_from_knee`).
+- `side` is +1 for the left leg and -1 for the right leg (a scalar or an array broadcasting with the batch).
+  The right leg is the mirror image of the left: it is solved in "left-equivalent" coordinates, the target
+  mirrored (y -> -y) and the joint values negated. Every joint value passed in or returned, `hip_yaw`
+  included, is the value of that side's own joint; a mirror-symmetric gait passes `side * phi`.
+
+Inverse kinematics (`leg_ik`)
+-----------------------------
+1. Closed form (trigonometry): with the hip yaw given, the target is split into the hip roll and the toe
+   position (x_s, z_s) relative to the hip-pitch joint in the leg's sagittal plane (`sagittal_target`).
+2. The paper's "reduced IK" (`reduced_ik`): the sagittal target becomes a virtual leg of length
+   L = |(x_s, z_s)| and angle beta = atan2(x_s, -z_s) (forward of straight down). The knee alone sets L, and
+   the hip pitch rotates the whole sub-leg, so
+
+       knee = f(L),    hip_pitch = g(L) - s_p * beta,
+
+   where s_p = +-1 is the sign of the hip-pitch axis along the torso y axis. f and g are the fitted closed
+   form: polynomials in u = (L - L_mid) / L_half, fitted by least squares to the reduced IK solved
+   numerically with MuJoCo forward kinematics (`experiments/fit_ik.py`; the degree, 7 at the last fit, is the
+   smallest whose held-out toe error is below 0.05 mm). L is clipped to the fitted range
+   [L_min, L_max] (stored in the coefficients file, which also records the fit residuals): a target closer
+   or farther than that returns the pose of the nearest reachable length along the same direction.
+
+Validity: the fit covers the trajectory workspace, toe positions relative to the hip roll of
+x in [-0.35, 0.35] m, |y| in [0, 0.12] m (outward positive), z in [-0.96, -0.70] m, with hip yaw in
+[-0.3, 0.3] rad, with a margin in L.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import pathlib
+
+import numpy as np
+
+COEFFICIENTS_FILE = pathlib.Path(__file__).parent / "assets" / "ik_coefficients.json"
+IK_JOINTS = ("hip_roll", "hip_yaw", "hip_pitch", "knee")
+SAGITTAL_JOINTS = ("hip_pitch", "knee", "shin", "tarsus")  # order of `sagittal_axes` and `sagittal_refs`
+
+
+@dataclasses.dataclass(frozen=True)
+class LegModel:
+    """Geometry of the left leg and the fitted reduced-IK coefficients, all plain Python floats.
+
+    Axis signs: the hip-roll axis is (roll_axis, 0, 0), the hip-yaw axis (0, 0, yaw_axis), the sagittal
+    joints' axes (0, s, 0) for s in `sagittal_axes`. Offsets are body positions in the parent body frame at
+    the standing (reference) pose.
+    """
+
+    hip_roll_pos: tuple[float, float, float]  # hip-roll joint point in the torso frame (add to a target)
+    roll_axis: float
+    yaw_offset: tuple[float, float, float]  # hip-yaw joint relative to the hip-roll joint
+    yaw_axis: float
+    pitch_offset: tuple[float, float]  # (x, z) of the hip-pitch joint relative to the hip-yaw joint
+    sagittal_offsets: tuple[tuple[float, float], ...]  # (x, z): knee, shin, tarsus, toe, each from its parent
+    sagittal_axes: tuple[float, float, float, float]  # hip pitch, knee, shin, tarsus
+    sagittal_refs: tuple[float, float, float, float]  # joint values at which the offsets are written
+    achilles_coef: tuple[float, float, float]  # (knee, shin, tarsus): coef . q = achilles_const
+    achilles_const: float
+    length_range: tuple[float, float]  # [L_min, L_max] of the fit; L is clipped to it
+    knee_poly: tuple[float, ...]  # f: knee = sum_i c_i u^i, u = (L - L_mid) / L_half
+    pitch_poly: tuple[float, ...]  # g: hip_pitch at beta = 0
+
+    @classmethod
+    def from_dict(cls, d: dict) -> LegModel:
+        """Builds the model from the coefficients file's dictionary (lists become tuples)."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        missing = [n for n in names if n not in d]
+        if missing:
+            raise ValueError(f"coefficients are missing {', '.join(missing)}")
+
+        def tup(v):
+            return tuple(tup(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
+
+        return cls(**{n: tup(d[n]) for n in names})
+
+
+def load(path: str | pathlib.Path = COEFFICIENTS_FILE) -> LegModel:
+    """Reads a coefficients file written by `experiments/fit_ik.py`."""
+    return LegModel.from_dict(json.loads(pathlib.Path(path).read_text())["model"])
+
+
+@functools.cache
+def default_model() -> LegModel:
+    """The committed coefficients (`assets/ik_coefficients.json`), read once."""
+    return load()
+
+
+def _model(model: LegModel | None) -> LegModel:
+    return default_model() if model is None else model
+
+
+def _check_side(side) -> None:
+    if isinstance(side, (int, float)) and side not in (1, -1):
+        raise ValueError(f"side must be +1 (left) or -1 (right), got {side!r}")
+
+
+def _check_last_dim(name: str, x, n: int) -> None:
+    if x.ndim == 0 or x.shape[-1] != n:
+        raise ValueError(f"{name} must be an array of shape (..., {n}), got shape {tuple(x.shape)}")
+
+
+def _horner(coeffs: tuple[float, ...], u):
+    out = coeffs[-1] + 0.0 * u
+    for c in coeffs[-2::-1]:
+        out = out * u + c
+    return out
+
+
+def _rot_y(theta, x, z, xp):
+    """Rotation about the y axis by theta, acting on the (x, z) components."""
+    c, s = xp.cos(theta), xp.sin(theta)
+    return c * x + s * z, c * z - s * x
+
+
+def tarsus_from_knee(knee, side=1, shin=0.0, model: LegModel | None = None):
+    """Tarsus angle that the Achilles coupling (knee + tarsus + 1.35 shin = const) gives for `knee` and `shin`.
+
+    Values of that side's joints (arrays of any namespace, or floats); use it for a tarsus PD target
+    consistent with a knee target.
+    """
+    _check_side(side)
+    m = _model(model)
+    ck, cs, ct = m.achilles_coef
+    return side * (m.achilles_const - ck * (side * knee) - cs * (side * shin)) / ct
+
+
+def sagittal_fk(hip_pitch, knee, xp=np, model: LegModel | None = None):
+    """Toe position (x_s, z_s) relative to the hip-pitch joint in the leg's sagittal plane, left-equivalent.
+
+    Exact chain hip pitch -> knee -> shin -> tarsus -> toe, with shin = 0 and the tarsus from the coupling.
+    """
+    m = _model(model)
+    s1, s2, s3, s4 = m.sagittal_axes
+    r1, r2, r3, r4 = m.sagittal_refs
+    tarsus = tarsus_from_knee(knee, 1, 0.0, m)
+    (x1, z1), (x2, z2), (x3, z3), (x4, z4) = m.sagittal_offsets
+    x, z = _rot_y(s4 * (tarsus - r4), x4, z4, xp)
+    x, z = _rot_y(s3 * (0.0 - r3), x + x3, z + z3, xp)
+    x, z = _rot_y(s2 * (knee - r2), x + x2, z + z2, xp)
+    return _rot_y(s1 * (hip_pitch - r1), x + x1, z + z1, xp)
+
+
+def leg_fk(q, side=1, xp=np, model: LegModel | None = None):
+    """Forward kinematics: toe position relative to the hip-roll joint, torso frame, shape (..., 3).
+
+    q: (..., 4) joint values (hip_roll, hip_yaw, hip_pitch, knee) of side `side`'s own joints, shin spring at
+    rest and tarsus from the Achilles coupling. Closed form from the stored offsets.
+    """
+    q = xp.asarray(q)
+    _check_last_dim("q", q, 4)
+    _check_side(side)
+    m = _model(model)
+    roll, yaw, pitch, knee = (side * q[..., i] for i in range(4))
+    x_s, z_s = sagittal_fk(pitch, knee, xp, m)
+    big_x, big_z = x_s + m.pitch_offset[0], z_s + m.pitch_offset[1]
+    theta = m.yaw_axis * yaw
+    ox, oy, oz = m.yaw_offset
+    wx = ox + big_x * xp.cos(theta)
+    wy = oy + big_x * xp.sin(theta)
+    wz = oz + big_z
+    c, s = xp.cos(m.roll_axis * roll), xp.sin(m.roll_axis * roll)
+    return xp.stack([wx, side * (c * wy - s * wz), s * wy + c * wz], axis=-1)
+
+
+def sagittal_target(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):
+    """Step 1 of the IK, closed form: (hip_roll, x_s, z_s) for a toe target at the given hip yaw.
+
+    Returns that side's hip-roll value and the left-equivalent toe position (x_s, z_s) relative to the
+    hip-pitch joint in the leg's sagittal plane (the plane through the yaw axis that yaw turns).
+    """
+    target = xp.asarray(target)
+    _check_last_dim("target", target, 3)
+    _check_side(side)
+    m = _model(model)
+    px, py, pz = target[..., 0], side * target[..., 1], target[..., 2]
+    theta = m.yaw_axis * (side * hip_yaw)
+    ox, oy, oz = m.yaw_offset
+    # The hip roll turns about x, so it leaves x alone: the yawed leg must reach p_x.
+    big_x = (px - ox) / xp.cos(theta)
+    wy = oy + big_x * xp.sin(theta)
+    # Rolling keeps the distance to the roll axis: |(w_y, w_z)| = |(p_y, p_z)|, with the foot below the hip.
+    wz = -xp.sqrt(xp.maximum(py * py + pz * pz - wy * wy, 0.0))
+    # The roll turns (w_y, w_z) onto (p_y, p_z).
+    roll = m.roll_axis * xp.arctan2(wy * pz - wz * py, wy * py + wz * pz)
+    return side * roll, big_x - m.pitch_offset[0], wz - oz - m.pitch_offset[1]
+
+
+def reduced_ik(x_s, z_s, xp=np, model: LegModel | None = None):
+    """The paper's "reduced IK" in its fitted closed form: (hip_pitch, knee), left-equivalent.
+
+    Virtual leg length L = |(x_s, z_s)| (clipped to the fitted range) and angle beta = atan2(x_s, -z_s);
+    knee = f(L), hip_pitch = g(L) - s_p * beta, f and g the fitted polynomials (see the module docstring).
+    """
+    m = _model(model)
+    lo, hi = m.length_range
+    length = xp.clip(xp.sqrt(x_s * x_s + z_s * z_s), lo, hi)
+    u = (length - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+    beta = xp.arctan2(x_s, -z_s)
+    return _horner(m.pitch_poly, u) - m.sagittal_axes[0] * beta, _horner(m.knee_poly, u)
+
+
+def leg_ik(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):
+    """Inverse kinematics of one leg: joint values (hip_roll, hip_yaw, hip_pitch, knee), shape (..., 4).
+
+    target: (..., 3) toe (ankle) joint position relative to the hip-roll joint, torso frame (m).
+    hip_yaw: (...) or scalar, the hip-yaw joint value of side `side`, held (the ellipse orientation).
+    side: +1 left, -1 right. Returned values are that side's own joints; tarsus: `tarsus_from_knee`.
+    Step 1 is closed-form trigonometry (`sagittal_target`), step 2 the paper's "reduced IK" in its fitted
+    closed form (`reduced_ik`).
+    """
+    m = _model(model)
+    roll, x_s, z_s = sagittal_target(target, hip_yaw, side, xp, m)
+    pitch, knee = reduced_ik(x_s, z_s, xp, m)
+    return xp.stack([roll, xp.broadcast_to(hip_yaw, roll.shape), side * pitch, side * knee], axis=-1)
