@@ -63,7 +63,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument("--ls-iterations", type=positive_int, default=None,
                         help="override our model's opt.ls_iterations (the humanoid keeps its own)")
     parser.add_argument("--out", type=pathlib.Path, default=None,
-                        help="also write the JSON record to this file")
+                        help="also write the JSON record to this file (rewritten after every result)")
     return parser.parse_args(argv)
 
 
@@ -187,21 +187,23 @@ def main(argv: list[str]) -> None:
     print(f"device: {device.platform} / {device.device_kind} (x{jax.device_count()}); "
           + ", ".join(f"{k} {v}" for k, v in record["versions"].items()), flush=True)
 
-    for name, m, d, init in models:
+    for name, m, _, init in models:
         record["models"][name] = {"init": init, "solver": solver_settings(m), "sizes": model_sizes(m)}
         print(f"{name}: init {init}; solver {solver_settings(m)}; sizes {model_sizes(m)}", flush=True)
-        for batch in batches:
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+
+    # Batch outermost, so that a run cut short still has both models at the batches it reached.
+    for batch in batches:
+        for name, m, d, _ in models:
             result = time_model(name, m, d, batch, nstep, args.repeats)
             record["results"].append(result)
             print(f"  {name:8s} batch {batch:6d}: compile {result['compile_s']:6.1f} s, "
                   f"{result['steps_per_s']:>11,} steps/s, {result['ms_per_batched_step']:.3f} ms "
                   f"per batched step, non-finite members {result['nonfinite_members']}", flush=True)
-
-    line = json.dumps(record)
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(line + "\n")
-    print(line)
+            if args.out is not None:
+                args.out.write_text(json.dumps(record) + "\n")
+    print(json.dumps(record))
 
 
 if __name__ == "__main__":
