@@ -1,0 +1,320 @@
+"""Augmented Random Search (Mania, Guy & Recht 2018, "Simple random search provides a competitive
+approach to reinforcement learning"), variant V2-t, for the linear policy ``action = M @ s_norm``.
+
+One iteration j (all of it one compiled function, see :func:`make_iteration`):
+
+1. Draw ``K = cfg.directions`` perturbations ``delta_k`` with i.i.d. standard normal entries on the
+   entries that the task's mask allows and zero elsewhere (the paper's Section IV: "we only search a
+   sub-space of this parameter space").
+2. Roll out the antithetic pair ``M_j + nu delta_k`` and ``M_j - nu delta_k`` (``nu = cfg.noise``),
+   ``E = cfg.episodes_per_direction`` episodes each, with the normaliser ``(mu_j, sigma_j)`` of the
+   previous iterations: ``action = M (s - mu_j) / sigma_j``. ``r_{k,+}``, ``r_{k,-}`` are the returns
+   averaged over the E episodes.
+3. Keep the ``b = cfg.top`` directions with the largest ``max(r_{k,+}, r_{k,-})`` (the "-t" of V2-t).
+4. V2-t update::
+
+       M_{j+1} = M_j + alpha / (b sigma_R) * sum_{k in top b} (r_{k,+} - r_{k,-}) delta_k
+
+   with ``alpha = cfg.step_size`` and ``sigma_R`` the standard deviation of the 2b selected returns.
+   The bracketed step is handed to optax as the negative gradient, so ``cfg.optimizer = "sgd"`` is
+   exactly ARS and ``"adam"`` is a drop-in alternative.
+5. Merge the observation statistics of this iteration's rollouts into the running normaliser
+   (``mu_{j+1}``, ``sigma_{j+1}`` = mean and standard deviation of every observation seen so far; the
+   "V2" of V2-t), with the pairwise update of Chan, Golub & LeVeque (1979)::
+
+       n = n_a + n_b,  d = mean_b - mean_a,
+       mean = mean_a + d n_b / n,   M2 = M2_a + M2_b + d^2 n_a n_b / n,   sigma = sqrt(M2 / n).
+
+A rollout whose simulator state became NaN (or whose return is not finite) is a failed episode: its
+return is replaced by ``cfg.nan_return`` or, when that is ``None``, by the lowest finite return of the
+batch, and its observations are left out of the normaliser, so it can never put a NaN into M or the
+normaliser.
+
+The environment is not imported here: the trainer takes a pure ``rollout_fn`` (contract in
+:data:`RolloutFn`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import flax.struct
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from mjx_digit.config import ARSConfig
+
+ACTION_DIM = 5
+OBS_DIM = 12
+
+
+@flax.struct.dataclass
+class RolloutResult:
+    """What ``rollout_fn`` returns for a batch of P policies (P = ``cfg.rollouts``).
+
+    returns:    f32[P]  episode return of each rollout.
+    lengths:    f32[P]  environment steps survived (``cfg.episode_steps`` when it lasted the episode).
+    nan:        bool/f32[P]  true where the simulator state became NaN.
+    obs_sum:    f32[P, 12] (preferred) or f32[12]  sum of the raw observations seen.
+    obs_sumsq:  f32[P, 12] or f32[12]  sum of their squares.
+    obs_count:  f32[P] or f32[]  number of observations summed.
+
+    Per-rollout statistics ([P, 12], [P]) are preferred: the trainer itself drops those of failed
+    rollouts, and their sum is taken after the results are gathered, so a sharded run reduces in the
+    same order as a single-device one (bitwise-equal results). Statistics already summed over the
+    batch ([12], []) are accepted too; they must then leave out NaN rollouts themselves, and a
+    non-finite sum skips that iteration's normaliser update.
+    """
+
+    returns: jax.Array
+    lengths: jax.Array
+    nan: jax.Array
+    obs_sum: jax.Array
+    obs_sumsq: jax.Array
+    obs_count: jax.Array
+
+
+RolloutFn = Callable[[jax.Array, jax.Array, jax.Array, jax.Array], RolloutResult]
+"""``rollout_fn(M_batch f32[P,5,12], obs_mean f32[12], obs_std f32[12], key) -> RolloutResult``.
+
+A pure JAX function: member p runs the policy ``action = M_batch[p] @ ((obs - obs_mean) / obs_std)``.
+Layout of the batch: ``p = sign * K * E + k * E + e`` with sign 0 for ``M + nu delta_k`` and 1 for
+``M - nu delta_k``, k the direction and e the episode. Giving members p and p + K * E the same
+terrain and initial state (e.g. ``keys = split(key, K * E)`` tiled twice) makes ``r_+ - r_-`` a
+paired difference with less variance.
+"""
+
+
+@flax.struct.dataclass
+class NormalizerState:
+    """Running mean and sum of squared deviations (M2) of the raw observations (Chan et al. 1979)."""
+
+    count: jax.Array  # f32[]
+    mean: jax.Array  # f32[12]
+    m2: jax.Array  # f32[12]
+
+
+@flax.struct.dataclass
+class ARSState:
+    """Everything needed to continue training bitwise-identically (what a checkpoint holds)."""
+
+    M: jax.Array  # f32[5, 12]
+    mask: jax.Array  # bool[5, 12], entries ARS may change
+    normalizer: NormalizerState
+    opt_state: optax.OptState
+    key: jax.Array  # uint32[2], raw PRNG key
+    iteration: jax.Array  # i32[], iterations completed
+
+
+def make_optimizer(cfg: ARSConfig) -> optax.GradientTransformation:
+    """The optax transformation that applies the ARS step: SGD (plain ARS) or Adam."""
+    if cfg.optimizer == "sgd":
+        return optax.sgd(cfg.step_size)
+    if cfg.optimizer == "adam":
+        return optax.adam(cfg.step_size)
+    raise ValueError(f"unknown optimizer {cfg.optimizer!r}: expected 'sgd' or 'adam'")
+
+
+def _check_matrix(name: str, value, dtype) -> np.ndarray:
+    array = np.asarray(value)
+    if array.shape != (ACTION_DIM, OBS_DIM):
+        raise ValueError(f"{name} must have shape ({ACTION_DIM}, {OBS_DIM}), got {array.shape}")
+    if dtype is bool:
+        if not (array.dtype == np.bool_ or np.isin(array, (0, 1)).all()):
+            raise ValueError(f"{name} must be boolean (or 0/1), got values {np.unique(array)}")
+        return array.astype(bool)
+    array = array.astype(np.float32)
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} has non-finite entries")
+    return array
+
+
+def init(cfg: ARSConfig, M0, mask, key) -> ARSState:
+    """State before the first iteration: ``M = M0`` (the task's hand-tuned warm start), an empty
+    normaliser (mean 0, std 1 until observations arrive) and a fresh optimizer state.
+
+    ``M0`` must be zero outside ``mask``: those entries are never searched, so a non-zero one would be
+    a hidden constant of the policy.
+    """
+    M0 = _check_matrix("M0", M0, np.float32)
+    mask = _check_matrix("mask", mask, bool)
+    outside = np.argwhere((M0 != 0) & ~mask)
+    if outside.size:
+        raise ValueError(f"M0 has non-zero entries outside the mask at (row, col) {outside.tolist()}")
+    M = jnp.asarray(M0)
+    return ARSState(
+        M=M,
+        mask=jnp.asarray(mask),
+        normalizer=NormalizerState(
+            count=jnp.zeros((), jnp.float32),
+            mean=jnp.zeros((OBS_DIM,), jnp.float32),
+            m2=jnp.zeros((OBS_DIM,), jnp.float32),
+        ),
+        opt_state=make_optimizer(cfg).init(M),
+        key=jnp.asarray(key, dtype=jnp.uint32),
+        iteration=jnp.zeros((), jnp.int32),
+    )
+
+
+def normalizer_mean_std(cfg: ARSConfig, normalizer: NormalizerState) -> tuple[jax.Array, jax.Array]:
+    """``(mu, sigma)`` the policy uses: ``sigma = max(sqrt(M2 / n), cfg.obs_std_floor)``.
+
+    Mean 0 and std 1 before any observation, or always when ``cfg.normalize_observations`` is off.
+    Used by the iteration and by the export, so both apply the same normalisation.
+    """
+    if not cfg.normalize_observations:
+        return jnp.zeros((OBS_DIM,), jnp.float32), jnp.ones((OBS_DIM,), jnp.float32)
+    seen = normalizer.count > 0
+    std = jnp.sqrt(normalizer.m2 / jnp.where(seen, normalizer.count, 1.0))
+    std = jnp.where(seen, jnp.maximum(std, cfg.obs_std_floor), 1.0)
+    return normalizer.mean, std
+
+
+def merge_normalizer(
+    normalizer: NormalizerState, obs_sum: jax.Array, obs_sumsq: jax.Array, obs_count: jax.Array
+) -> NormalizerState:
+    """Merge a batch given by its sum, sum of squares and count (Chan et al. 1979, pairwise update).
+
+    The batch's own M2 is ``sumsq - sum^2 / n`` (clipped at 0 against rounding). A batch with no
+    observations leaves the state unchanged.
+    """
+    has_batch = obs_count > 0
+    n_b = jnp.where(has_batch, obs_count, 1.0)
+    mean_b = obs_sum / n_b
+    m2_b = jnp.maximum(obs_sumsq - obs_sum * mean_b, 0.0)
+    n = normalizer.count + n_b
+    delta = mean_b - normalizer.mean
+    merged = NormalizerState(
+        count=n,
+        mean=normalizer.mean + delta * (n_b / n),
+        m2=normalizer.m2 + m2_b + delta**2 * (normalizer.count * n_b / n),
+    )
+    return jax.tree.map(lambda new, old: jnp.where(has_batch, new, old), merged, normalizer)
+
+
+def _check_result(result: RolloutResult, p: int) -> None:
+    """Trace-time shape check of what rollout_fn returned (a clear error instead of a broadcast)."""
+    expected = {"returns": [(p,)], "lengths": [(p,)], "nan": [(p,)],
+                "obs_sum": [(p, OBS_DIM), (OBS_DIM,)], "obs_sumsq": [(p, OBS_DIM), (OBS_DIM,)],
+                "obs_count": [(p,), ()]}
+    for name, shapes in expected.items():
+        shape = tuple(jnp.shape(getattr(result, name)))
+        if shape not in shapes:
+            raise ValueError(f"rollout_fn returned {name} with shape {shape}, expected one of {shapes}")
+    if (jnp.ndim(result.obs_sum) == 2) != (jnp.ndim(result.obs_count) == 1):
+        raise ValueError("rollout_fn must give obs_sum/obs_sumsq/obs_count all per rollout or all summed")
+
+
+def _batch_statistics(result: RolloutResult, failed: jax.Array):
+    """Observation sums of the batch without failed or non-finite rollouts, and whether usable."""
+    if jnp.ndim(result.obs_count) == 1:
+        ok = (~failed & jnp.isfinite(result.obs_count)
+              & jnp.isfinite(result.obs_sum).all(-1) & jnp.isfinite(result.obs_sumsq).all(-1))
+        keep = ok[:, None]
+        stats = (jnp.where(keep, result.obs_sum, 0.0).sum(0),
+                 jnp.where(keep, result.obs_sumsq, 0.0).sum(0),
+                 jnp.where(ok, result.obs_count, 0.0).sum())
+    else:
+        stats = (result.obs_sum, result.obs_sumsq, result.obs_count)
+    finite = jnp.stack([jnp.isfinite(s).all() for s in stats]).all()
+    return stats, finite
+
+
+def make_iteration(
+    cfg: ARSConfig, rollout_fn: RolloutFn, devices: Sequence[jax.Device] | None = None
+) -> Callable[[ARSState], tuple[ARSState, dict[str, jax.Array]]]:
+    """One compiled ARS V2-t iteration ``state -> (state, metrics)`` (see the module docstring).
+
+    With several ``devices`` (default ``jax.devices()``) the P rollouts are split along the batch axis
+    over a 1-D mesh (``NamedSharding``); everything else is replicated, so the result equals that of
+    one device. P must then be a multiple of the number of devices.
+
+    Metrics (scalars): ``return_mean``, ``return_max`` (over rollouts, failed ones at their replaced
+    return), ``return_best_dir`` (best ``max(r+, r-)``), ``episode_length_mean``, ``survival_rate``
+    (share of rollouts that lasted ``cfg.episode_steps`` without NaN), ``nan_count`` (failed
+    rollouts), ``sigma_r``, ``update_norm`` (Frobenius norm of the change of M), ``update_skipped``
+    (1 if a non-finite update was discarded), ``normalizer_skipped`` (1 if non-finite statistics
+    were discarded).
+    """
+    devices = list(jax.devices() if devices is None else devices)
+    k, e, b = cfg.directions, cfg.episodes_per_direction, cfg.top
+    p = cfg.rollouts
+    if p % len(devices):
+        raise ValueError(f"{p} rollouts (2 x {k} directions x {e} episodes) cannot be split evenly "
+                         f"over {len(devices)} devices")
+    mesh = jax.sharding.Mesh(np.array(devices), ("rollouts",))
+    replicated = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
+    split = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rollouts"))
+    optimizer = make_optimizer(cfg)
+
+    def iteration(state: ARSState) -> tuple[ARSState, dict[str, jax.Array]]:
+        key, key_noise, key_rollout = jax.random.split(state.key, 3)
+        mask = state.mask.astype(jnp.float32)
+        delta = jax.random.normal(key_noise, (k, ACTION_DIM, OBS_DIM), jnp.float32) * mask
+        signed = jnp.stack([state.M + cfg.noise * delta, state.M - cfg.noise * delta])  # (2,K,5,12)
+        m_batch = jnp.broadcast_to(signed[:, :, None], (2, k, e, ACTION_DIM, OBS_DIM))
+        m_batch = jax.lax.with_sharding_constraint(m_batch.reshape(p, ACTION_DIM, OBS_DIM), split)
+
+        obs_mean, obs_std = normalizer_mean_std(cfg, state.normalizer)
+        result = rollout_fn(m_batch, obs_mean, obs_std, key_rollout)
+        _check_result(result, p)
+        result = jax.lax.with_sharding_constraint(result, replicated)
+
+        returns = result.returns.astype(jnp.float32)
+        failed = result.nan.astype(bool) | ~jnp.isfinite(returns)
+        if cfg.nan_return is None:
+            lowest = jnp.min(jnp.where(failed, jnp.inf, returns))
+            floor = jnp.where(jnp.isfinite(lowest), lowest, 0.0)
+        else:
+            floor = jnp.float32(cfg.nan_return)
+        returns = jnp.where(failed, floor, returns)
+
+        per_direction = returns.reshape(2, k, e).mean(-1)
+        r_plus, r_minus = per_direction[0], per_direction[1]
+        score = jnp.maximum(r_plus, r_minus)
+        best, top = jax.lax.top_k(score, b)
+        selected = jnp.concatenate([r_plus[top], r_minus[top]])
+        sigma_r = jnp.std(selected)
+        sigma_r = jnp.where(sigma_r > 0, sigma_r, 1.0)
+        ascent = jnp.tensordot(r_plus[top] - r_minus[top], delta[top], axes=1) / (b * sigma_r)
+
+        updates, opt_state = optimizer.update(-ascent, state.opt_state, state.M)
+        updates = updates * mask
+        update_ok = jnp.isfinite(updates).all()
+        new_m = jnp.where(update_ok, state.M + updates, state.M)
+        opt_state = jax.tree.map(lambda new, old: jnp.where(update_ok, new, old),
+                                 opt_state, state.opt_state)
+
+        (obs_sum, obs_sumsq, obs_count), stats_ok = _batch_statistics(result, failed)
+        merged = merge_normalizer(state.normalizer, obs_sum, obs_sumsq, obs_count)
+        normalizer = jax.tree.map(lambda new, old: jnp.where(stats_ok, new, old),
+                                  merged, state.normalizer)
+
+        lengths = result.lengths.astype(jnp.float32)
+        survived = (lengths >= cfg.episode_steps) & ~failed
+        metrics = {
+            "return_mean": returns.mean(),
+            "return_max": returns.max(),
+            "return_best_dir": best[0],
+            "episode_length_mean": jnp.where(jnp.isfinite(lengths), lengths, 0.0).mean(),
+            "survival_rate": survived.mean(),
+            "nan_count": failed.sum().astype(jnp.float32),
+            "sigma_r": sigma_r,
+            "update_norm": jnp.linalg.norm(new_m - state.M),
+            "update_skipped": 1.0 - update_ok.astype(jnp.float32),
+            "normalizer_skipped": 1.0 - stats_ok.astype(jnp.float32),
+        }
+        new_state = ARSState(M=new_m, mask=state.mask, normalizer=normalizer, opt_state=opt_state,
+                             key=key, iteration=state.iteration + 1)
+        return new_state, metrics
+
+    return jax.jit(iteration, in_shardings=replicated, out_shardings=replicated)
+
+
+def place_state(state: ARSState, devices: Sequence[jax.Device] | None = None) -> ARSState:
+    """Put every array of ``state`` replicated on ``devices`` (as :func:`make_iteration` expects)."""
+    devices = list(jax.devices() if devices is None else devices)
+    mesh = jax.sharding.Mesh(np.array(devices), ("rollouts",))
+    return jax.device_put(state, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))

@@ -1,0 +1,200 @@
+"""Exported policy files (``.npz``) for the real robot's controller, readable with NumPy alone.
+
+Every field, its shape and dtype kind is listed once, in :data:`FIELDS`; :func:`export_policy`
+checks what it writes against it and :func:`load_policy` checks what it reads against it. The policy
+is ``action = M @ ((obs - obs_mean) / obs_std)``; ``action_scale`` / ``action_offset`` and the gait, PD
+and regulation constants are those of the controller the policy was trained with, carried along so
+that the robot side runs it with the same settings.
+
+This module imports no JAX: ``from mjx_digit.export import load_policy`` works on a robot computer
+that has only NumPy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import re
+import tempfile
+import zipfile
+from typing import Any, Mapping
+
+import numpy as np
+
+from mjx_digit import __version__
+
+ANY_LENGTH = None  # shape entry of FIELDS: a non-empty 1-D array of any length
+
+# key -> (shape, dtype kind): "f" floating point, "b" boolean, "U" string (a 0-d str array).
+FIELDS: dict[str, tuple[tuple[int, ...] | None, str]] = {
+    "M": ((5, 12), "f"),  # policy matrix, actions x observations
+    "mask": ((5, 12), "b"),  # entries ARS was allowed to change; M is zero elsewhere
+    "obs_mean": ((12,), "f"),  # normaliser mean of the raw observations
+    "obs_std": ((12,), "f"),  # normaliser standard deviation (> 0)
+    "action_scale": ((5,), "f"),  # controller: policy output -> ellipse parameters
+    "action_offset": ((5,), "f"),
+    "gait_frequency": ((), "f"),  # Hz, walking steps per second
+    "swing_height": ((), "f"),  # m, apex of the semi-ellipse
+    "nominal_ellipse": (ANY_LENGTH, "f"),  # nominal semi-ellipse parameters
+    "pd_kp": ((12,), "f"),  # joint PD gains of the 12 actuated leg joints
+    "pd_kd": ((12,), "f"),
+    "ankle_offsets": (ANY_LENGTH, "f"),  # rad, ankle regulation offsets (0.366, 0.065 in the paper)
+    "torso_gains": (ANY_LENGTH, "f"),  # torso regulation P/D gains
+    "task": ((), "U"),  # slope, stair or command
+    "model_sha256": ((), "U"),  # SHA-256 (hex) of the robot model file trained on
+    "version": ((), "U"),  # mjx_digit version that wrote the file
+    "config": ((), "U"),  # the run's configuration, JSON
+}
+# Fields that export_policy takes from the controller's settings (its `extras` argument).
+EXTRA_FIELDS = tuple(key for key in FIELDS if key not in
+                     ("M", "mask", "obs_mean", "obs_std", "task", "model_sha256", "version", "config"))
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+class PolicyFileError(ValueError):
+    """A policy file (or the arrays given to the writer) is missing a field or has a bad one."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Policy:
+    """A loaded, validated policy file (NumPy arrays; strings for the text fields)."""
+
+    M: np.ndarray
+    mask: np.ndarray
+    obs_mean: np.ndarray
+    obs_std: np.ndarray
+    action_scale: np.ndarray
+    action_offset: np.ndarray
+    gait_frequency: np.ndarray
+    swing_height: np.ndarray
+    nominal_ellipse: np.ndarray
+    pd_kp: np.ndarray
+    pd_kd: np.ndarray
+    ankle_offsets: np.ndarray
+    torso_gains: np.ndarray
+    task: str
+    model_sha256: str
+    version: str
+    config: str
+
+    def act(self, obs) -> np.ndarray:
+        """Policy output ``M @ ((obs - obs_mean) / obs_std)`` for obs of shape (12,) or (N, 12)."""
+        obs = np.asarray(obs)
+        if obs.shape[-1:] != (12,):
+            raise ValueError(f"observations must have 12 entries in the last axis, got {obs.shape}")
+        return ((obs - self.obs_mean) / self.obs_std) @ self.M.T
+
+
+def _check_field(key: str, value: np.ndarray) -> None:
+    shape, kind = FIELDS[key]
+    if kind == "f" and not np.issubdtype(value.dtype, np.floating):
+        raise PolicyFileError(f"field {key!r}: dtype {value.dtype} is not floating point")
+    if kind == "b" and value.dtype != np.bool_:
+        raise PolicyFileError(f"field {key!r}: dtype {value.dtype} is not bool")
+    if kind == "U" and value.dtype.kind != "U":
+        raise PolicyFileError(f"field {key!r}: dtype {value.dtype} is not a string")
+    if shape is ANY_LENGTH:
+        if value.ndim != 1 or value.size == 0:
+            raise PolicyFileError(f"field {key!r}: shape {value.shape}, expected a non-empty 1-D array")
+    elif value.shape != shape:
+        raise PolicyFileError(f"field {key!r}: shape {value.shape}, expected {shape}")
+    if kind == "f" and not np.isfinite(value).all():
+        raise PolicyFileError(f"field {key!r}: non-finite values at {np.argwhere(~np.isfinite(value)).tolist()}")
+
+
+def _validate(arrays: Mapping[str, np.ndarray], expected_model_sha256: str | None) -> None:
+    """Every check of the format, in the order a reader would want the first error reported."""
+    missing = [key for key in FIELDS if key not in arrays]
+    if missing:
+        raise PolicyFileError(f"missing fields {missing}")
+    for key in FIELDS:
+        _check_field(key, arrays[key])
+    if (arrays["obs_std"] <= 0).any():
+        raise PolicyFileError(f"field 'obs_std': entries must be positive, got {arrays['obs_std'].tolist()}")
+    outside = np.argwhere((arrays["M"] != 0) & ~arrays["mask"])
+    if outside.size:
+        raise PolicyFileError(f"field 'M': non-zero entries outside 'mask' at (row, col) {outside.tolist()}")
+    for key in ("task", "version"):
+        if not str(arrays[key]):
+            raise PolicyFileError(f"field {key!r}: empty string")
+    sha = str(arrays["model_sha256"])
+    if not _SHA256.fullmatch(sha):
+        raise PolicyFileError(f"field 'model_sha256': {sha!r} is not a lowercase hex SHA-256")
+    if expected_model_sha256 is not None and sha != expected_model_sha256:
+        raise PolicyFileError(f"field 'model_sha256': the policy was trained on model {sha}, "
+                              f"but the model in use is {expected_model_sha256}")
+    try:
+        json.loads(str(arrays["config"]))
+    except json.JSONDecodeError as error:
+        raise PolicyFileError(f"field 'config': not valid JSON ({error})") from None
+
+
+def _as_field(key: str, value: Any) -> np.ndarray:
+    kind = FIELDS[key][1]
+    if kind == "U":
+        return np.asarray(str(value))
+    array = np.asarray(value)
+    if kind == "f" and array.dtype.kind in "biu":
+        array = array.astype(np.float64)  # integer gains written as floats
+    return array
+
+
+def export_policy(path: str, *, M, mask, obs_mean, obs_std, task: str, config_json: str,
+                  model_hash: str, extras: Mapping[str, Any]) -> None:
+    """Validate and write a policy file atomically (temporary file in the same directory, fsync,
+    ``os.replace``): a reader never sees a partial file, and a crash leaves the old one in place.
+
+    ``extras`` holds exactly the controller fields :data:`EXTRA_FIELDS` (gait, PD, regulation,
+    action scale/offset). Raises :class:`PolicyFileError` naming the first bad field.
+    """
+    unknown = sorted(set(extras) - set(EXTRA_FIELDS))
+    if unknown:
+        raise PolicyFileError(f"extras has unknown fields {unknown}; expected {list(EXTRA_FIELDS)}")
+    given = {"M": M, "mask": mask, "obs_mean": obs_mean, "obs_std": obs_std, "task": task,
+             "model_sha256": model_hash, "version": __version__, "config": config_json, **extras}
+    arrays = {key: _as_field(key, value) for key, value in given.items()}
+    _validate(arrays, None)
+
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    dir_fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def load_policy(path: str, expected_model_sha256: str | None = None) -> Policy:
+    """Read and validate a policy file; :class:`PolicyFileError` names the first bad field.
+
+    ``expected_model_sha256``: the hash of the robot model in use; a policy trained on another
+    model is refused.
+    """
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise PolicyFileError(f"{path}: a single .npy array, not an .npz policy file")
+        with data:
+            arrays = {key: data[key] for key in data.files}
+    except PolicyFileError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise PolicyFileError(f"{path}: not a readable .npz policy file ({error})") from None
+    try:
+        _validate(arrays, expected_model_sha256)
+    except PolicyFileError as error:
+        raise PolicyFileError(f"{path}: {error}") from None
+    text = {key: str(arrays[key]) for key, (_, kind) in FIELDS.items() if kind == "U"}
+    return Policy(**{key: arrays[key] for key in FIELDS if key not in text}, **text)

@@ -1,0 +1,262 @@
+"""Train a linear walking policy with ARS V2-t: ``python -m mjx_digit.train --task slope``.
+
+A run directory holds ``config.json`` (the full configuration, written at the start), ``metrics.csv``
+and TensorBoard events (one row / point per iteration), ``checkpoints/`` (orbax, every
+``checkpoint_every`` iterations and at the end) and, from the command line, ``policy.npz`` (the
+exported policy, see export.py). ``--resume`` continues from the newest finished checkpoint.
+
+The loop itself is :func:`run_training`; it knows nothing about the robot and takes the rollout
+function, warm start and mask from the caller (the command line gets them from
+``mjx_digit.env.make_task``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import os
+import sys
+import time
+from typing import Any, Callable, Mapping, Sequence, TextIO
+
+import jax
+import numpy as np
+
+from mjx_digit import ars
+from mjx_digit.config import ARSConfig
+
+TASKS = ("slope", "stair", "command")
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    # A few minutes on 2 CPU cores: what the README's first command runs.
+    "smoke": {"iterations": 3, "directions": 4, "top": 2, "episodes_per_direction": 1,
+              "episode_seconds": 1.0, "checkpoint_every": 1},
+}
+EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
+ENV_TIMING_KEYS = ("episode_seconds", "step_seconds")  # extra_info values that override the preset
+METRIC_COLUMNS = ("iteration", "return_mean", "return_max", "return_best_dir", "episode_length_mean",
+                  "survival_rate", "nan_count", "sigma_r", "update_norm", "update_skipped",
+                  "normalizer_skipped", "iteration_s", "env_steps_per_s")
+
+Progress = Callable[[int, Mapping[str, float]], None]
+
+
+class RunDirError(RuntimeError):
+    """The run directory does not fit the request (existing run without --resume, other config)."""
+
+
+def _config_record(cfg: ARSConfig, M0: np.ndarray, mask: np.ndarray,
+                   run_info: Mapping[str, Any]) -> dict[str, Any]:
+    return {"ars": dataclasses.asdict(cfg), "M0": M0.tolist(), "mask": mask.tolist(),
+            "run": dict(run_info)}
+
+
+def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -> None:
+    """A resumed run must use the configuration it was started with (``iterations`` may grow)."""
+    saved, current = json.loads(json.dumps(saved)), json.loads(json.dumps(current))
+    saved["ars"].pop("iterations", None)
+    current["ars"].pop("iterations", None)
+    if saved != current:
+        diff = sorted(key for key in set(saved["ars"]) | set(current["ars"])
+                      if saved["ars"].get(key) != current["ars"].get(key))
+        other = [key for key in ("M0", "mask", "run") if saved.get(key) != current.get(key)]
+        raise RunDirError(f"{path} was written by a run with another configuration "
+                          f"(differs in {diff + other}); use a new --run-dir")
+
+
+def _rewrite_csv(path: str, last_iteration: int) -> None:
+    """Drop rows after ``last_iteration`` (logged before a kill, past the restored checkpoint)."""
+    if not os.path.exists(path):
+        return
+    with open(path, newline="") as f:
+        rows = [row for row in csv.DictReader(f) if int(row["iteration"]) <= last_iteration]
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, METRIC_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def run_training(
+    cfg: ARSConfig,
+    rollout_fn: ars.RolloutFn,
+    M0,
+    mask,
+    run_dir: str,
+    resume: bool = False,
+    progress: Progress | None = None,
+    run_info: Mapping[str, Any] | None = None,
+    devices: Sequence[jax.Device] | None = None,
+) -> ars.ARSState:
+    """Run ARS until ``cfg.iterations`` iterations are done and return the final state.
+
+    ``run_info`` (JSON-serialisable: task, preset, environment settings) is saved in ``config.json``
+    beside the ARS configuration, M0 and the mask. Without ``resume`` the run directory must hold no
+    checkpoint; with it, training continues from the newest finished checkpoint (or from the start if
+    there is none yet) and the configuration must equal the saved one except for ``iterations``. The
+    result is bitwise that of an uninterrupted run on the same devices. ``progress(iteration,
+    metrics)`` is called after every iteration with the iteration's metrics (floats) plus
+    ``iteration_s`` and ``env_steps_per_s`` (batched env steps, ``rollouts * episode_steps``, per
+    second of that iteration, compile included in the first).
+    """
+    import orbax.checkpoint as ocp
+    from tensorboardX import SummaryWriter
+
+    run_dir = os.path.abspath(run_dir)
+    os.makedirs(run_dir, exist_ok=True)
+    config_path = os.path.join(run_dir, "config.json")
+    csv_path = os.path.join(run_dir, "metrics.csv")
+    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed))
+    record = _config_record(cfg, np.asarray(state.M), np.asarray(state.mask), run_info or {})
+    if os.path.exists(config_path):
+        with open(config_path) as f:
+            _check_same_run(json.load(f), record, config_path)
+    with open(config_path, "w") as f:
+        json.dump(record, f, indent=2)
+
+    state = ars.place_state(state, devices)
+    manager = ocp.CheckpointManager(
+        os.path.join(run_dir, "checkpoints"),
+        options=ocp.CheckpointManagerOptions(max_to_keep=cfg.checkpoints_kept,
+                                             cleanup_tmp_directories=True, create=True))
+    try:
+        latest = manager.latest_step()
+        if latest is not None and not resume:
+            raise RunDirError(f"{run_dir} already holds checkpoints (up to iteration {latest}); "
+                              "pass resume=True (--resume) or use a new run directory")
+        if latest is not None:
+            abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, state)
+            state = manager.restore(latest, args=ocp.args.StandardRestore(abstract))
+        start = int(state.iteration)
+        _rewrite_csv(csv_path, start)
+        new_csv = not os.path.exists(csv_path)
+        iteration_fn = ars.make_iteration(cfg, rollout_fn, devices)
+        env_steps = cfg.rollouts * cfg.episode_steps
+        with open(csv_path, "a", newline="") as csv_file, \
+                SummaryWriter(os.path.join(run_dir, "tensorboard"), purge_step=start + 1) as tb:
+            writer = csv.DictWriter(csv_file, METRIC_COLUMNS)
+            if new_csv:
+                writer.writeheader()
+            for it in range(start + 1, cfg.iterations + 1):
+                tic = time.perf_counter()
+                state, metrics = iteration_fn(state)
+                metrics = {name: float(value) for name, value in jax.device_get(metrics).items()}
+                seconds = time.perf_counter() - tic
+                metrics.update(iteration_s=seconds, env_steps_per_s=env_steps / seconds)
+                writer.writerow({"iteration": it, **metrics})
+                csv_file.flush()
+                for name, value in metrics.items():
+                    tb.add_scalar(f"ars/{name}", value, it)
+                if it % cfg.checkpoint_every == 0 or it == cfg.iterations:
+                    manager.save(it, args=ocp.args.StandardSave(state))
+                if progress is not None:
+                    progress(it, metrics)
+        manager.wait_until_finished()
+    finally:
+        manager.close()
+    return state
+
+
+class ProgressBar:
+    """One ``\\r``-refreshed line on a terminal, one line per iteration otherwise (logs, CI)."""
+
+    def __init__(self, total: int, stream: TextIO | None = None, width: int = 24):
+        self.total, self.width = total, width
+        self.stream = sys.stdout if stream is None else stream
+        self.tty = self.stream.isatty()
+
+    def __call__(self, iteration: int, metrics: Mapping[str, float]) -> None:
+        text = (f"it {iteration}/{self.total}  return mean {metrics['return_mean']:.3f} "
+                f"best {metrics['return_best_dir']:.3f}  length {metrics['episode_length_mean']:.0f}  "
+                f"survival {metrics['survival_rate']:.0%}  nan {metrics['nan_count']:.0f}  "
+                f"{metrics['env_steps_per_s']:,.0f} env-steps/s")
+        if self.tty:
+            done = round(self.width * iteration / max(self.total, 1))
+            end = "\n" if iteration >= self.total else ""
+            self.stream.write(f"\r[{'#' * done}{'.' * (self.width - done)}] {text}{end}")
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m mjx_digit.train",
+        description="Train a linear walking policy (5x12 matrix) with ARS V2-t in MJX and export it "
+                    "as policy.npz. Options not given come from the preset, then ARSConfig defaults.")
+    parser.add_argument("--task", required=True, choices=TASKS, help="which policy to train")
+    parser.add_argument("--preset", default="default", choices=sorted(PRESETS),
+                        help="named settings of the trainer and environment (smoke: a few minutes "
+                             "on a CPU)")
+    parser.add_argument("--iterations", type=int, help="ARS iterations (total, also when resuming)")
+    parser.add_argument("--directions", type=int, help="perturbation directions K per iteration")
+    parser.add_argument("--top", type=int, help="best directions b used in the update")
+    parser.add_argument("--episodes-per-direction", type=int,
+                        help="episodes E per perturbed policy (terrains / initial states)")
+    parser.add_argument("--step-size", type=float, help="ARS step size alpha")
+    parser.add_argument("--noise", type=float, help="exploration noise nu")
+    parser.add_argument("--optimizer", choices=("sgd", "adam"), help="sgd = plain ARS")
+    parser.add_argument("--checkpoint-every", type=int, help="iterations between checkpoints")
+    parser.add_argument("--seed", type=int, help="PRNG seed (same seed, same device: same result)")
+    parser.add_argument("--run-dir", help="run directory (default runs/<task>-<preset>-seed<S>)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in --run-dir from its newest checkpoint")
+    return parser
+
+
+def _config_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,
+                      env_timing: Mapping[str, float]) -> ARSConfig:
+    values = dict(PRESETS[args.preset])
+    values.update(env_timing)
+    for field in dataclasses.fields(ARSConfig):
+        given = getattr(args, field.name, None)
+        if given is not None:
+            values[field.name] = given
+    try:
+        return ARSConfig(**values)
+    except ValueError as error:
+        parser.error(str(error))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    from mjx_digit.env import make_task  # the only link to the robot
+    from mjx_digit.export import export_policy
+
+    try:
+        rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset)
+    except ValueError as error:
+        parser.error(f"--task {args.task} --preset {args.preset}: {error}")
+    missing = [key for key in EXPORT_KEYS if key not in extra_info]
+    if missing:
+        raise RuntimeError(f"mjx_digit.env.make_task's extra_info lacks {missing} (needed to export)")
+    cfg = _config_from_args(args, parser,
+                            {key: extra_info[key] for key in ENV_TIMING_KEYS if key in extra_info})
+    run_dir = os.path.abspath(args.run_dir or os.path.join(
+        "runs", f"{args.task}-{args.preset}-seed{cfg.seed}"))
+    run_info = {"task": args.task, "preset": args.preset,
+                "env": extra_info.get("config", {}), "model_sha256": extra_info["model_sha256"]}
+    print(json.dumps({"run_dir": run_dir, "ars": dataclasses.asdict(cfg), "run": run_info,
+                      "devices": [str(device) for device in jax.devices()]}, indent=2))
+    try:
+        state = run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
+                             progress=ProgressBar(cfg.iterations), run_info=run_info)
+    except RunDirError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    obs_mean, obs_std = ars.normalizer_mean_std(cfg, state.normalizer)
+    with open(os.path.join(run_dir, "config.json")) as f:
+        config_json = f.read()
+    policy_path = os.path.join(run_dir, "policy.npz")
+    export_policy(policy_path, M=np.asarray(state.M), mask=np.asarray(state.mask),
+                  obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
+                  config_json=config_json, model_hash=extra_info["model_sha256"],
+                  extras=extra_info["export_fields"])
+    print(f"policy written to {policy_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,392 @@
+"""ARS V2-t trainer (mjx_digit.ars, mjx_digit.train) on a toy problem in pure JAX.
+
+The toy is a noisy linear system with a 12-dim state and 5-dim control: five state dimensions are
+unstable unless the policy feeds them back, the observation carries a constant offset (so the
+normaliser has something to learn), and an episode ends when the state leaves a box. Its return is
+high when M stabilises the system.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjx_digit import ars
+from mjx_digit.config import ARSConfig
+from mjx_digit.train import RunDirError, run_training
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+TOY_STEPS = 16
+TOY_CFG = ARSConfig(directions=8, top=4, episodes_per_direction=2, episode_seconds=TOY_STEPS,
+                    step_seconds=1.0, step_size=0.05, noise=0.1, iterations=6, checkpoint_every=2)
+OBS_OFFSET = jnp.linspace(-1.0, 1.0, 12)
+A_DIAG = jnp.concatenate([jnp.full(5, 1.2), jnp.full(7, 0.8)])
+B = jnp.concatenate([jnp.eye(5), 0.1 * jnp.ones((7, 5))])
+# Searched entries: the diagonal feedback (i, i) and one cross term (i, i + 5) per action.
+MASK = np.zeros((5, 12), bool)
+MASK[np.arange(5), np.arange(5)] = True
+MASK[np.arange(5), np.arange(5) + 5] = True
+M0 = np.zeros((5, 12), np.float32)
+M0[np.arange(5), np.arange(5)] = -0.05  # a weak hand-tuned start
+
+
+def toy_rollout(m_batch, obs_mean, obs_std, key):
+    """Members p and p + P/2 (the + and - of one direction and episode) share start and noise."""
+    p = m_batch.shape[0]
+    keys = jax.random.split(key, p // 2)
+    keys = jnp.concatenate([keys, keys])
+
+    def one(m, k):
+        k0, kw = jax.random.split(k)
+        x0 = 0.5 * jax.random.normal(k0, (12,))
+        noise = 0.05 * jax.random.normal(kw, (TOY_STEPS, 12))
+
+        def step(carry, w):
+            x, alive = carry
+            obs = x + OBS_OFFSET
+            u = m @ ((obs - obs_mean) / obs_std)
+            x_next = A_DIAG * x + B @ u + w
+            reward = alive * (1.0 - jnp.mean(x**2))
+            alive_next = alive * (jnp.max(jnp.abs(x_next)) < 3.0)
+            return (x_next, alive_next), (reward, alive, alive * obs)
+
+        _, (rewards, alive, obs) = jax.lax.scan(step, (x0, jnp.float32(1.0)), noise)
+        return rewards.sum(), alive.sum(), obs.sum(0), (obs**2).sum(0), alive.sum()
+
+    returns, lengths, obs_sum, obs_sumsq, obs_count = jax.vmap(one)(m_batch, keys)
+    return ars.RolloutResult(returns=returns, lengths=lengths, nan=jnp.zeros(p, bool),
+                             obs_sum=obs_sum, obs_sumsq=obs_sumsq, obs_count=obs_count)
+
+
+def nan_rollout(m_batch, obs_mean, obs_std, key):
+    """The toy with every third member's simulation gone NaN (return, statistics and flag)."""
+    result = toy_rollout(m_batch, obs_mean, obs_std, key)
+    bad = jnp.arange(m_batch.shape[0]) % 3 == 0
+    return result.replace(
+        returns=jnp.where(bad, jnp.nan, result.returns),
+        nan=bad,
+        obs_sum=jnp.where(bad[:, None], jnp.nan, result.obs_sum),
+        obs_sumsq=jnp.where(bad[:, None], jnp.nan, result.obs_sumsq))
+
+
+def _state(cfg=TOY_CFG, m0=M0):
+    return ars.init(cfg, m0, MASK, jax.random.PRNGKey(cfg.seed))
+
+
+def _finite(state):
+    return all(np.isfinite(np.asarray(leaf)).all() for leaf in jax.tree.leaves(state))
+
+
+# --- configuration and initial state -----------------------------------------------------------
+
+def test_config_defaults_and_validation():
+    cfg = ARSConfig()
+    assert (cfg.step_size, cfg.noise, cfg.episode_steps) == (0.03, 0.04, 15000)
+    assert cfg.rollouts == 2 * cfg.directions * cfg.episodes_per_direction
+    with pytest.raises(ValueError, match="top"):
+        ARSConfig(directions=4, top=5)
+    with pytest.raises(ValueError, match="optimizer"):
+        ARSConfig(optimizer="rmsprop")
+    with pytest.raises(ValueError, match="noise"):
+        ARSConfig(noise=0.0)
+
+
+def test_init_rejects_bad_warm_start():
+    outside = M0.copy()
+    outside[0, 11] = 1.0
+    with pytest.raises(ValueError, match=r"outside the mask at \(row, col\) \[\[0, 11\]\]"):
+        ars.init(TOY_CFG, outside, MASK, jax.random.PRNGKey(0))
+    with pytest.raises(ValueError, match="shape"):
+        ars.init(TOY_CFG, np.zeros((12, 5)), MASK, jax.random.PRNGKey(0))
+    with pytest.raises(ValueError, match="non-finite"):
+        ars.init(TOY_CFG, np.full((5, 12), np.nan), np.ones((5, 12)), jax.random.PRNGKey(0))
+
+
+def test_rollout_result_shapes_are_checked():
+    def wrong(m_batch, obs_mean, obs_std, key):
+        return toy_rollout(m_batch, obs_mean, obs_std, key).replace(returns=jnp.zeros(3))
+
+    with pytest.raises(ValueError, match="returns with shape"):
+        ars.make_iteration(TOY_CFG, wrong)(_state())
+
+
+# --- the algorithm -----------------------------------------------------------------------------
+
+def test_normalizer_merge_matches_numpy():
+    rng = np.random.default_rng(0)
+    batches = [rng.normal(3.0, 0.5, (n, 12)).astype(np.float32) for n in (5, 40, 1, 17)]
+    norm = _state().normalizer
+    for batch in batches:
+        norm = ars.merge_normalizer(norm, batch.sum(0), (batch**2).sum(0), jnp.float32(len(batch)))
+    norm = ars.merge_normalizer(norm, jnp.zeros(12), jnp.zeros(12), jnp.float32(0))  # empty batch
+    everything = np.concatenate(batches)
+    mean, std = ars.normalizer_mean_std(TOY_CFG, norm)
+    assert float(norm.count) == len(everything)
+    np.testing.assert_allclose(mean, everything.mean(0), rtol=1e-5)
+    np.testing.assert_allclose(std, everything.std(0), rtol=1e-3)
+    off = ars.normalizer_mean_std(ARSConfig(normalize_observations=False), norm)
+    np.testing.assert_array_equal(off[0], 0.0)
+    np.testing.assert_array_equal(off[1], 1.0)
+
+
+def test_update_is_the_v2t_formula():
+    """With a linear objective r(M) = <W, M> the update can be written down exactly."""
+    cfg = ARSConfig(directions=6, top=3, episodes_per_direction=2, episode_seconds=1.0,
+                    step_seconds=1.0, step_size=0.1, noise=0.2)
+    W = jnp.asarray(np.random.default_rng(1).normal(size=(5, 12)), jnp.float32)
+
+    def linear(m_batch, obs_mean, obs_std, key):
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.einsum("pij,ij->p", m_batch, W), lengths=jnp.ones(p),
+                                 nan=jnp.zeros(p, bool), obs_sum=jnp.ones((p, 12)),
+                                 obs_sumsq=jnp.ones((p, 12)), obs_count=jnp.ones(p))
+
+    state = _state(cfg)
+    new, metrics = ars.make_iteration(cfg, linear)(state)
+    _, key_noise, _ = jax.random.split(state.key, 3)
+    delta = np.asarray(jax.random.normal(key_noise, (6, 5, 12)) * MASK)
+    r_plus = np.einsum("kij,ij->k", M0 + 0.2 * delta, W)
+    r_minus = np.einsum("kij,ij->k", M0 - 0.2 * delta, W)
+    top = np.argsort(-np.maximum(r_plus, r_minus))[:3]
+    sigma = np.concatenate([r_plus[top], r_minus[top]]).std()
+    expected = M0 + 0.1 / (3 * sigma) * np.einsum("k,kij->ij", r_plus[top] - r_minus[top], delta[top])
+    np.testing.assert_allclose(new.M, expected, rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(np.asarray(new.M)[~MASK], 0.0)
+    np.testing.assert_allclose(metrics["sigma_r"], sigma, rtol=1e-5)
+    np.testing.assert_allclose(metrics["return_best_dir"], np.maximum(r_plus, r_minus).max(), rtol=1e-5)
+    assert float(metrics["survival_rate"]) == 1.0 and int(new.iteration) == 1
+    np.testing.assert_allclose(new.normalizer.mean, 1.0)
+
+
+@pytest.mark.parametrize("optimizer", ["sgd", "adam"])
+def test_learns_the_toy(optimizer):
+    cfg = dataclasses.replace(TOY_CFG, optimizer=optimizer)
+    iteration = ars.make_iteration(cfg, toy_rollout)
+    state, history = _state(cfg), []
+    for _ in range(30):
+        state, metrics = iteration(state)
+        history.append(jax.device_get(metrics))
+    first = np.mean([m["return_mean"] for m in history[:3]])
+    last = np.mean([m["return_mean"] for m in history[-3:]])
+    assert last > first + 2.0, (first, last)
+    assert history[-1]["survival_rate"] > history[0]["survival_rate"]
+    np.testing.assert_array_equal(np.asarray(state.M)[~MASK], 0.0)
+    mean, _ = ars.normalizer_mean_std(cfg, state.normalizer)
+    # The stable dimensions stay near 0, so the normaliser's mean there is the observation offset.
+    np.testing.assert_allclose(mean[5:], OBS_OFFSET[5:], atol=0.15)
+
+
+def test_nan_rollouts_never_reach_m_or_normalizer():
+    iteration = ars.make_iteration(TOY_CFG, nan_rollout)
+    state = _state()
+    n_bad = int(np.sum(np.arange(TOY_CFG.rollouts) % 3 == 0))
+    for _ in range(4):
+        state, metrics = iteration(state)
+        assert float(metrics["nan_count"]) == n_bad
+        assert float(metrics["normalizer_skipped"]) == 0.0
+        assert float(metrics["survival_rate"]) <= 1 - n_bad / TOY_CFG.rollouts
+        assert np.isfinite(float(metrics["return_mean"]))
+    assert _finite(state)
+    assert float(state.normalizer.count) > 0
+    assert not np.array_equal(np.asarray(state.M), M0)  # training went on despite the NaNs
+
+
+def test_all_nan_and_summed_nan_statistics_leave_state_unchanged():
+    def all_nan(m_batch, obs_mean, obs_std, key):
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.full(p, jnp.nan), lengths=jnp.full(p, jnp.nan),
+                                 nan=jnp.ones(p, bool), obs_sum=jnp.full(12, jnp.nan),
+                                 obs_sumsq=jnp.full(12, jnp.nan), obs_count=jnp.float32(5))
+
+    state = _state()
+    new, metrics = ars.make_iteration(TOY_CFG, all_nan)(state)
+    assert _finite(new)
+    np.testing.assert_array_equal(new.M, state.M)
+    assert float(new.normalizer.count) == 0.0
+    assert float(metrics["nan_count"]) == TOY_CFG.rollouts
+    assert float(metrics["normalizer_skipped"]) == 1.0 and float(metrics["survival_rate"]) == 0.0
+
+
+# --- run_training: files, determinism, resume after SIGKILL ------------------------------------
+
+def test_run_training_writes_the_run(tmp_path):
+    seen = []
+    state = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), run_info={"task": "toy"},
+                         progress=lambda it, m: seen.append((it, m["env_steps_per_s"])))
+    assert [it for it, _ in seen] == list(range(1, TOY_CFG.iterations + 1))
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert config["ars"]["directions"] == 8 and config["run"] == {"task": "toy"}
+    assert np.array_equal(config["mask"], MASK)
+    with open(tmp_path / "metrics.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["iteration"]) for r in rows] == list(range(1, TOY_CFG.iterations + 1))
+    assert list(tmp_path.glob("tensorboard/events.out.tfevents.*"))
+    steps = sorted(int(p.name) for p in (tmp_path / "checkpoints").iterdir() if p.name.isdigit())
+    assert steps == [2, 4, 6]
+    again = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path / "again"))
+    np.testing.assert_array_equal(state.M, again.M)  # same seed, same result
+    with pytest.raises(RunDirError, match="already holds checkpoints"):
+        run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), run_info={"task": "toy"})
+    other = dataclasses.replace(TOY_CFG, noise=0.2)
+    with pytest.raises(RunDirError, match=r"differs in \['noise'\]"):
+        run_training(other, toy_rollout, M0, MASK, str(tmp_path), resume=True,
+                     run_info={"task": "toy"})
+
+
+KILL_SCRIPT = """
+import os, sys, time
+os.environ["JAX_PLATFORMS"] = "cpu"
+sys.path.insert(0, {tests!r})
+import dataclasses
+from test_ars import TOY_CFG, M0, MASK, toy_rollout
+from mjx_digit.train import run_training
+cfg = dataclasses.replace(TOY_CFG, iterations=12, checkpoint_every=3)
+run_training(cfg, toy_rollout, M0, MASK, sys.argv[1], resume=True,
+             progress=lambda it, m: time.sleep(0.4))  # slow enough to be killed mid-run
+"""
+
+
+def _finished_steps(run_dir: pathlib.Path) -> list[int]:
+    ckpt = run_dir / "checkpoints"
+    return sorted(int(p.name) for p in ckpt.iterdir() if p.name.isdigit()) if ckpt.exists() else []
+
+
+def test_resume_after_sigkill_equals_uninterrupted_run(tmp_path):
+    script = tmp_path / "train_toy.py"
+    script.write_text(KILL_SCRIPT.format(tests=str(REPO / "tests")))
+    run_dir = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, str(script), str(run_dir)], cwd=REPO)
+    try:
+        deadline = time.monotonic() + 120
+        while not _finished_steps(run_dir) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        assert proc.wait(30) == -signal.SIGKILL
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    steps = _finished_steps(run_dir)
+    assert steps and steps[-1] < 12, steps  # killed after a checkpoint, before the end
+    # A save cut short by a kill leaves an orbax tmp directory; it must not be taken as a step.
+    (run_dir / "checkpoints" / "99.orbax-checkpoint-tmp-1234567").mkdir()
+    cfg = dataclasses.replace(TOY_CFG, iterations=12, checkpoint_every=3)
+    resumed = run_training(cfg, toy_rollout, M0, MASK, str(run_dir), resume=True)
+    reference = run_training(cfg, toy_rollout, M0, MASK, str(tmp_path / "reference"))
+    assert int(resumed.iteration) == 12
+    for got, want in zip(jax.tree.leaves(resumed), jax.tree.leaves(reference)):
+        np.testing.assert_array_equal(got, want)  # bitwise: M, normaliser, optimizer state, key
+    with open(run_dir / "metrics.csv") as f:
+        assert [int(r["iteration"]) for r in csv.DictReader(f)] == list(range(1, 13))
+    assert not list((run_dir / "checkpoints").glob("*tmp*"))
+
+
+# --- several devices ---------------------------------------------------------------------------
+
+SHARD_SCRIPT = """
+import json, os, sys
+os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
+os.environ["JAX_PLATFORMS"] = "cpu"
+import jax
+import numpy as np
+sys.path.insert(0, {tests!r})
+from test_ars import TOY_CFG, M0, MASK, nan_rollout
+from mjx_digit import ars
+out = {{"devices": len(jax.devices())}}
+for name, devices in (("one", jax.devices()[:1]), ("two", jax.devices())):
+    step = ars.make_iteration(TOY_CFG, nan_rollout, devices)
+    state = ars.place_state(ars.init(TOY_CFG, M0, MASK, jax.random.PRNGKey(3)), devices)
+    for it in range(1, 5):
+        state, metrics = step(state)
+        out[f"{{name}}_{{it}}"] = [np.asarray(x).tolist() for x in jax.tree.leaves(state)]
+    out[name + "_shards"] = len(state.M.sharding.device_set)
+print(json.dumps(out))
+"""
+
+
+def test_two_devices_equal_one_device(tmp_path):
+    """The trainer's own arithmetic is replicated, so after one iteration (same returns) M is
+    bitwise equal; XLA may round the rollout's internal observation sums differently when the batch
+    is split, so later iterations agree to float32 rounding."""
+    script = tmp_path / "shard.py"
+    script.write_text(SHARD_SCRIPT.format(tests=str(REPO / "tests")))
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    done = subprocess.run([sys.executable, str(script)], cwd=REPO, env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["devices"] == 2 and out["one_shards"] == 1 and out["two_shards"] == 2
+    leaves = [name for name, _ in jax.tree_util.tree_flatten_with_path(_state())[0]]
+    m_index = [jax.tree_util.keystr(path) for path in leaves].index(".M")
+    assert out["one_1"][m_index] == out["two_1"][m_index]
+    for one, two in zip(out["one_4"], out["two_4"]):
+        np.testing.assert_allclose(np.asarray(one, float), np.asarray(two, float), rtol=1e-5, atol=1e-7)
+
+
+def test_rollouts_must_split_evenly():
+    cfg = dataclasses.replace(TOY_CFG, directions=3, top=1, episodes_per_direction=1)
+    with pytest.raises(ValueError, match="cannot be split evenly over 4 devices"):
+        ars.make_iteration(cfg, toy_rollout, jax.devices() * 4)
+
+
+# --- command line ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, code, text", [
+    (["--help"], 0, "--episodes-per-direction"),
+    (["--task", "walk"], 2, "invalid choice: 'walk'"),
+    (["--task", "slope", "--preset", "huge"], 2, "invalid choice: 'huge'"),
+])
+def test_cli_arguments(args, code, text):
+    done = subprocess.run([sys.executable, "-m", "mjx_digit.train", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == code, done.stderr
+    assert text in done.stdout + done.stderr
+
+
+def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatch, capsys):
+    """`main` wired to a stand-in `mjx_digit.env` (the toy) until the real environment exists."""
+    from mjx_digit import train
+    from mjx_digit.export import load_policy
+
+    extras = {"action_scale": np.ones(5), "action_offset": np.zeros(5), "gait_frequency": 2.0,
+              "swing_height": 0.1, "nominal_ellipse": np.ones(3), "pd_kp": np.ones(12),
+              "pd_kd": np.ones(12), "ankle_offsets": np.zeros(2), "torso_gains": np.ones(4)}
+    calls = []
+
+    def make_task(task, preset):
+        calls.append((task, preset))
+        return toy_rollout, M0, MASK, {"model_sha256": "0" * 64, "export_fields": extras,
+                                       "episode_seconds": TOY_STEPS, "step_seconds": 1.0,
+                                       "config": {"terrain": "toy"}}
+
+    fake_env = type(sys)("mjx_digit.env")
+    fake_env.make_task = make_task
+    monkeypatch.setitem(sys.modules, "mjx_digit.env", fake_env)
+    run_dir = tmp_path / "run"
+    args = ["--task", "stair", "--preset", "smoke", "--run-dir", str(run_dir), "--seed", "4"]
+    assert train.main(args) == 0
+    out = capsys.readouterr().out
+    assert '"episodes_per_direction": 1' in out and "it 3/3" in out and calls == [("stair", "smoke")]
+    policy = load_policy(str(run_dir / "policy.npz"), expected_model_sha256="0" * 64)
+    assert policy.task == "stair"
+    assert json.loads(policy.config)["ars"]["seed"] == 4
+    assert train.main(args) == 2  # the run exists: --resume or another directory
+    assert "already holds checkpoints" in capsys.readouterr().err
+    assert train.main(args + ["--resume", "--iterations", "4"]) == 0
+    with open(run_dir / "metrics.csv") as f:
+        assert [int(r["iteration"]) for r in csv.DictReader(f)] == [1, 2, 3, 4]
+    with pytest.raises(SystemExit) as exit_info:
+        train.main(args + ["--top", "9"])  # more than the preset's 4 directions
+    assert exit_info.value.code == 2
