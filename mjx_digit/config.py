@@ -96,6 +96,7 @@ class ControlConfig:
     touchdown_min_phase: float = 0.5  # a premature touchdown resets tau only after this phase
     swing_height: float = 0.08  # m, h of the semi-ellipse
     nominal_toe: tuple = (0.006, 0.029, -0.90)  # m, (x, y, z) of the ellipse centre with zero shifts
+    nominal_height: float = 0.965  # m, pelvis height above the stance foot's sole when walking
     velocity_filter_tau: float = 0.05  # s, first-order filter on the torso velocity
     # Swing-leg joint PD (hip roll, yaw, pitch, knee, toe pitch, toe roll)
     swing_kp: tuple = (400.0, 100.0, 400.0, 1000.0, 200.0, 40.0)
@@ -118,6 +119,7 @@ class ControlConfig:
     contact_off: float = 50.0
     # Support-plane estimate: first-order filter on the stance foot's roll/pitch, latched once per step
     plane_filter_tau: float = 0.05
-    # Action limits (left-equivalent): step length, ellipse yaw, x', y', z'
-    action_low: tuple = (-0.40, -0.35, -0.25, -0.10, -0.08)
+    # Action limits (left-equivalent): step length, ellipse yaw, x', y', z'. y' >= -0.06 keeps the swing
+    # foot's inner edge off the midline, which is why the model needs no foot-foot contact pair.
+    action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
     action_high: tuple = (0.40, 0.35, 0.25, 0.15, 0.06)

@@ -92,6 +92,7 @@ class Indices:
     ctrl_limit: np.ndarray  # (2, 6) torque limit (N m)
     foot_geom: np.ndarray  # (2,)
     foot_body: np.ndarray  # (2,) the toe-roll body that carries the foot
+    hip_roll_body: np.ndarray  # (2,) its origin is the hip-roll joint point
     hip_site: np.ndarray  # (2,) at the hip-pitch joint
     toe_site: np.ndarray  # (2,) at the toe (ankle) joint
     touch_adr: np.ndarray  # (2,) sensordata address of each foot's touch sensor
@@ -128,6 +129,7 @@ def _indices(m: mujoco.MjModel) -> Indices:
         ctrl_limit=m.actuator_ctrlrange[actuator, 1].copy(),
         foot_geom=np.array([m.geom(f"{s}_foot").id for s in SIDES]),
         foot_body=np.array([m.body(f"{s}_toe_roll").id for s in SIDES]),
+        hip_roll_body=np.array([m.body(f"{s}_hip_roll").id for s in SIDES]),
         hip_site=np.array([m.site(f"{s}_hip").id for s in SIDES]),
         toe_site=np.array([m.site(f"{s}_toe").id for s in SIDES]),
         touch_adr=m.sensor_adr[touch],

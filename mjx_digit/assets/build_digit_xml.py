@@ -246,7 +246,6 @@ def build() -> str:
         "  <contact>",
         '    <pair geom1="left_foot" geom2="floor"/>',
         '    <pair geom1="right_foot" geom2="floor"/>',
-        '    <pair geom1="left_foot" geom2="right_foot"/>',
         "  </contact>",
         "  <tendon>",
         *tendons,

@@ -124,7 +124,6 @@
   <contact>
     <pair geom1="left_foot" geom2="floor"/>
     <pair geom1="right_foot" geom2="floor"/>
-    <pair geom1="left_foot" geom2="right_foot"/>
   </contact>
   <tendon>
     <fixed name="left_achilles">

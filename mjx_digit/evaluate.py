@@ -1,0 +1,142 @@
+"""`python -m mjx_digit.evaluate`: roll a policy out in MJX (batched) or native MuJoCo and summarise.
+
+    python -m mjx_digit.evaluate --policy stand --seconds 10 --backend mjx --episodes 8 --json
+
+Policies: `stand` (joint PD hold), `hand-tuned-slope|stair|command` (the gait controller with the
+task's hand-tuned linear policy). Every episode starts from the stand pose with uniform joint noise of
++-`--noise` rad on the actuated joints. An episode fails when the pelvis drops below `--fall-height`
+above the ground, the torso tilts beyond 45 deg, or the simulator state is not finite.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from mjx_digit import policy, rollout
+from mjx_digit.config import ControlConfig, StandConfig
+from mjx_digit.model import indices, load_mj_model, put_mjx
+
+POLICIES = ("stand",) + tuple(f"hand-tuned-{t}" for t in policy.TASKS)
+BACKENDS = ("mjx", "mujoco")
+MAX_TILT = np.deg2rad(45.0)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m mjx_digit.evaluate", description=__doc__.split("\n\n")[0])
+    p.add_argument("--policy", default="stand", choices=POLICIES)
+    p.add_argument("--terrain", default="flat", choices=("flat",))
+    p.add_argument("--seconds", type=_positive, default=10.0)
+    p.add_argument("--episodes", type=_positive_int, default=8)
+    p.add_argument("--backend", default="mjx", choices=BACKENDS)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--noise", type=float, default=0.02, help="initial joint noise (rad, uniform +-)")
+    p.add_argument("--speed", type=float, default=0.3, help="commanded forward speed v_x^d (m/s)")
+    p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def _positive(s: str) -> float:
+    v = float(s)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {s}")
+    return v
+
+
+def _positive_int(s: str) -> int:
+    v = int(s)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {s}")
+    return v
+
+
+def _setup(args, ix, cfg: ControlConfig):
+    """(controller, walker or None, nominal pelvis height) for the chosen policy."""
+    if args.policy == "stand":
+        return rollout.standing(ix, StandConfig()), None, float(ix.stand_qpos[2])
+    task = args.policy.removeprefix("hand-tuned-")
+    walker = rollout.Walker(
+        M=policy.hand_tuned(task, cfg),
+        mean=np.zeros(policy.OBS_DIM, np.float32),
+        std=np.ones(policy.OBS_DIM, np.float32),
+        offset=policy.action_offset(task, cfg),
+        command=np.array([args.speed if task == "command" else policy.TERRAIN_SPEED, 0.0, 0.0], np.float32),
+    )
+    return rollout.walking(cfg), walker, cfg.nominal_height
+
+
+def run_episodes(args, cfg: ControlConfig = ControlConfig()):
+    """The episodes' logs, (episodes, T, ...) numpy arrays, and the nominal pelvis height."""
+    ix = indices()
+    m = load_mj_model()
+    n_control = int(round(args.seconds / cfg.control_dt))
+    controller, walker, nominal = _setup(args, ix, cfg)
+    rng = np.random.default_rng(args.seed)
+    noise = rng.uniform(-args.noise, args.noise, size=(args.episodes, 2, 6)).astype(np.float32)
+    qpos0 = np.stack([rollout.perturbed_stand(ix, n, np) for n in noise])
+    if args.backend == "mjx":
+        import jax
+
+        fn = rollout.mjx_episode_fn(put_mjx(m), ix, cfg, controller, n_control)
+        batched = jax.jit(jax.vmap(fn, in_axes=(0, None)))
+        logs = jax.device_get(batched(qpos0, walker))
+        logs = rollout.StepLog(*(np.asarray(x) for x in logs))
+    else:
+        eps = [rollout.mujoco_episode(m, ix, cfg, controller, n_control, q, walker) for q in qpos0]
+        logs = rollout.StepLog(*(np.stack([_pad(getattr(e, f), n_control) for e in eps]) for f in rollout.StepLog._fields))
+    return logs, nominal
+
+
+def _pad(x, n):
+    """Repeat the last row of an episode that ended early (NaN) up to n rows."""
+    return np.concatenate([x, np.repeat(x[-1:], n - len(x), axis=0)]) if len(x) < n else x
+
+
+def summarise(logs: rollout.StepLog, nominal_height: float, fall_height: float, control_dt: float) -> dict:
+    """Per-batch summary: success rate, steps survived, worst attitude and height error, distance."""
+    fell = (logs.pos[..., 2] < fall_height) | (np.abs(logs.rpy[..., 0]) > MAX_TILT) | (np.abs(logs.rpy[..., 1]) > MAX_TILT) | logs.nan
+    T = fell.shape[1]
+    first = np.where(fell.any(axis=1), fell.argmax(axis=1), T)
+    alive = np.arange(T)[None, :] < first[:, None]
+    with np.errstate(invalid="ignore"):
+        roll = np.where(alive, np.abs(logs.rpy[..., 0]), 0.0).max(axis=1)
+        pitch = np.where(alive, np.abs(logs.rpy[..., 1]), 0.0).max(axis=1)
+        herr = np.where(alive, np.abs(logs.pos[..., 2] - nominal_height), 0.0).max(axis=1)
+    last = np.clip(first - 1, 0, T - 1)
+    dist = logs.pos[np.arange(len(first)), last, 0] - logs.pos[:, 0, 0]
+    dur = np.maximum(first, 1) * control_dt
+    return {
+        "success_rate": float(np.mean(first == T)),
+        "steps_mean": float(np.mean(first)),
+        "roll_deg_max": float(np.rad2deg(roll.max())),
+        "pitch_deg_max": float(np.rad2deg(pitch.max())),
+        "height_err_m_max": float(herr.max()),
+        "distance_m_mean": float(np.mean(dist)),
+        "distance_m_min": float(np.min(dist)),
+        "speed_mps_mean": float(np.mean(dist / dur)),
+    }
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    cfg = ControlConfig()
+    t0 = time.time()
+    logs, nominal = run_episodes(args, cfg)
+    summary = summarise(logs, nominal, args.fall_height, cfg.control_dt)
+    out = {"policy": args.policy, "terrain": args.terrain, "backend": args.backend, "episodes": args.episodes,
+           "seconds": args.seconds, "seed": args.seed, "wall_s": round(time.time() - t0, 2), "summary": summary}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,202 @@
+"""The gait controller of Section III-C: phase, swing/stance switching, ankle and torso regulation, PD.
+
+`control_step` runs at the control rate (ControlConfig.control_dt): contact detection, support-plane
+estimate, the linear policy, the swing trajectory and IK, giving a `JointCommand`. `joint_torques` runs
+at the simulation rate: joint PD on that command plus the stance leg's torso regulation. Everything is
+written over an array namespace `xp` with no Python control flow on values, so the same functions run
+under `jax.jit`/`vmap` and in NumPy on the robot's computer.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from mjx_digit import estimation, kinematics, policy, trajectory
+from mjx_digit.config import ControlConfig, StandConfig
+from mjx_digit.model import SIDE_SIGN, Indices
+from mjx_digit.state import RobotState
+
+class GaitState(NamedTuple):
+    tau: object  # () phase in [0, 1) of the current step
+    swing: object  # () int32: 0 left leg swings, 1 right leg swings
+    contact: object  # (2,) bool, estimated contact of each foot
+    plane: object  # (2,) support-plane roll gamma, pitch alpha, latched at the last step
+    plane_acc: object  # (2,) running estimate from the current stance foot
+    start: object  # (3,) lift-off point of the swing toe (left-equivalent)
+    vel: object  # (3,) filtered torso velocity in the heading frame
+    action: object  # (5,) last action
+    steps: object  # () int32, completed steps
+
+
+class JointCommand(NamedTuple):
+    q_target: object  # (2, 6) joint targets, model.ACTUATED order
+    kp: object  # (2, 6)
+    kd: object  # (2, 6)
+    stance: object  # (2,) 1.0 on the leg whose hip roll/pitch carry the torso regulation
+
+
+def _side(swing, xp):
+    """+1 if the left leg swings, -1 if the right one does."""
+    return xp.where(swing == 0, 1.0, -1.0)
+
+
+def _unstack(a):
+    return a[0], a[1], a[2], a[3]
+
+
+def _pick(rows, i):
+    """rows[i] for a traced or concrete i in {0, 1}, without gather on a side index."""
+    return rows[0] * (1 - i) + rows[1] * i
+
+
+def init_gait(robot: RobotState, xp) -> GaitState:
+    """Start of walking: both feet down, the left leg swings first."""
+    swing = xp.asarray(0, dtype=xp.int32)
+    return GaitState(
+        tau=xp.asarray(0.0),
+        swing=swing,
+        contact=xp.asarray([True, True]),
+        plane=xp.zeros(2),
+        plane_acc=xp.zeros(2),
+        start=robot.toe[0],
+        vel=robot.vel,
+        action=xp.zeros(policy.ACTION_DIM),
+        steps=xp.asarray(0, dtype=xp.int32),
+    )
+
+
+def observation(robot: RobotState, gs: GaitState, command, xp):
+    """The 12-dim state s_t of Section III-B (unmirrored). command = (v_x^d, v_y^d, phi^d)."""
+    e_phi = xp.arctan2(xp.sin(command[2] - robot.rpy[2]), xp.cos(command[2] - robot.rpy[2]))
+    return xp.stack(
+        [
+            robot.rpy[0],
+            robot.rpy[1],
+            e_phi,
+            robot.gyro[0],
+            robot.gyro[1],
+            robot.gyro[2],
+            gs.plane[0],
+            gs.plane[1],
+            command[0] - gs.vel[0],
+            command[1] - gs.vel[1],
+            -gs.vel[2],
+            command[0],
+        ]
+    )
+
+
+def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> GaitState:
+    """Filters, contact, support plane, and the phase: tau advances at the step frequency and resets at
+    the end of each step or on a premature touchdown of the swing foot (tau > touchdown_min_phase)."""
+    a = cfg.control_dt / (cfg.velocity_filter_tau + cfg.control_dt)
+    vel = gs.vel + a * (robot.vel - gs.vel)
+    force = estimation.foot_force(robot.spring, cfg, xp)
+    contact = estimation.detect_contact(gs.contact, force, cfg, xp)
+    stance = 1 - gs.swing
+    plane_acc = estimation.track_support_plane(gs.plane_acc, robot.foot_rp, stance, _pick(contact, stance), cfg, xp)
+    tau_next = gs.tau + cfg.step_frequency * cfg.control_dt
+    touchdown = _pick(contact, gs.swing) & (gs.tau > cfg.touchdown_min_phase)
+    reset = touchdown | (tau_next >= 1.0)
+    new_swing = xp.where(reset, stance, gs.swing).astype(xp.int32)
+    # the new swing leg lifts off from where it stands (left-equivalent coordinates)
+    start_new = trajectory.mirror(_pick(robot.toe, new_swing), _side(new_swing, xp), xp)
+    return GaitState(
+        tau=xp.where(reset, 0.0, tau_next),
+        swing=new_swing,
+        contact=contact,
+        plane=xp.where(reset, plane_acc, gs.plane),
+        plane_acc=xp.where(reset, _pick(robot.foot_rp, gs.swing), plane_acc),
+        start=xp.where(reset, start_new, gs.start),
+        vel=vel,
+        action=gs.action,
+        steps=gs.steps + reset.astype(xp.int32),
+    )
+
+
+def ankle_targets(hip_roll, hip_pitch, psi_m, theta, gamma_m, alpha, cfg: ControlConfig):
+    """Ankle regulation of Section III-C, left-equivalent (mirrored psi, gamma), keeping the swing foot
+    parallel to the support plane:
+
+        q_tr^d = q_hr + c_roll - psi + gamma,     q_tp^d = q_hp + c_pitch + theta - alpha
+
+    The paper's form q_tr^d = q_hr + S_f (0.366 + psi + gamma), q_tp^d = q_hp + S_f (0.065 - theta - alpha)
+    with its joint and angle signs; our model has no hip splay (c_roll = 0) and c_pitch = toe-pitch ref -
+    hip-pitch ref of our standing pose. Derived from the chain: foot pitch = theta + (q_hp - ref) -
+    (q_tp - ref) + 0.35 q_shin (the shin term, zero in swing, is dropped).
+    """
+    return (
+        hip_roll + cfg.ankle_roll_offset - psi_m + gamma_m,
+        hip_pitch + cfg.ankle_pitch_offset + theta - alpha,
+    )
+
+
+def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset, cfg: ControlConfig, xp):
+    """One control step: returns (gait state, joint command, mirrored observation)."""
+    gs = update_phase(gs, robot, cfg, xp)
+    side = _side(gs.swing, xp)  # S_f of the paper is -side
+    mirror = xp.where(gs.swing == 0, xp.ones(policy.OBS_DIM), xp.asarray(policy.MIRROR))
+    obs = observation(robot, gs, command, xp) * mirror
+    action = policy.act(M, obs, mean, std, offset, cfg, xp)
+
+    # swing leg: trajectory -> IK -> joint targets, ankle regulation from the measured hips
+    land = trajectory.landing_point(action, cfg, xp)
+    target = trajectory.swing_point(gs.tau, gs.start, land, cfg, xp)
+    hip_yaw = -action[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
+    hr, _, hp, knee = _unstack(kinematics.leg_ik(target, hip_yaw, 1, xp))
+    q_sw = _pick(robot.q, gs.swing) * side  # measured swing-leg joints, left-equivalent
+    tr, tp = ankle_targets(q_sw[0], q_sw[2], obs[0], robot.rpy[1], obs[6], obs[7], cfg)
+    swing_q = xp.stack([hr, hip_yaw, hp, knee, tp, tr]) * side
+
+    # stance leg: knee holds the leg length at the current toe x, y; hip yaw returns to 0
+    stance = 1 - gs.swing
+    toe_st = trajectory.mirror(_pick(robot.toe, stance), -side, xp)
+    z_st = cfg.nominal_toe[2] + action[4]
+    knee_st = kinematics.leg_ik(xp.stack([toe_st[0], toe_st[1], z_st]), 0.0 * hip_yaw, 1, xp)[3]
+    stance_q = xp.stack([0.0 * knee_st, 0.0 * knee_st, 0.0 * knee_st, knee_st, 0.0 * knee_st, 0.0 * knee_st]) * -side
+
+    is_swing = xp.stack([gs.swing == 0, gs.swing == 1])[:, None]
+    kp = xp.where(is_swing, xp.asarray(cfg.swing_kp), xp.asarray(cfg.stance_kp))
+    kd = xp.where(is_swing, xp.asarray(cfg.swing_kd), xp.asarray(cfg.stance_kd))
+    q_target = xp.where(is_swing, swing_q[None, :], stance_q[None, :])
+    jc = JointCommand(q_target=q_target, kp=kp, kd=kd, stance=(~is_swing[:, 0]).astype(q_target.dtype))
+    return gs._replace(action=action), jc, obs
+
+
+def stand_command(ix: Indices, cfg: StandConfig) -> JointCommand:
+    """Joint PD hold at the `stand` keyframe: the standing policy."""
+    q = ix.stand_qpos[ix.act_qpos].astype(np.float32)
+    return JointCommand(
+        q_target=q,
+        kp=np.tile(np.asarray(cfg.kp, np.float32), (2, 1)),
+        kd=np.tile(np.asarray(cfg.kd, np.float32), (2, 1)),
+        stance=np.zeros(2, np.float32),
+    )
+
+
+def roll_pitch_from_quat(quat, xp):
+    """Torso roll and pitch from the free joint's quaternion (w, x, y, z), for the fast loop."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    roll = xp.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = xp.arcsin(xp.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+def joint_torques(jc: JointCommand, q, qd, quat, gyro, limit, cfg: ControlConfig, xp):
+    """Simulation-rate law: joint PD on the command, plus torso regulation on the stance hip
+    (Section III-C, "Torso Regulation", attitude targets zero):
+
+        u_hr = P_hr (0 - psi) + D_hr (0 - psi_dot)
+        u_hp = -S_f (P_hp (0 - theta) + D_hp (0 - theta_dot))
+
+    q, qd: (2, 6) actuated joints; quat: torso orientation; gyro: torso angular velocity (body frame).
+    """
+    psi, theta = roll_pitch_from_quat(quat, xp)
+    u = jc.kp * (jc.q_target - q) - jc.kd * qd
+    u_hr = cfg.torso_kp[0] * (0.0 - psi) + cfg.torso_kd[0] * (0.0 - gyro[0])
+    # a positive left hip-pitch torque pitches the torso back; the right leg is mirrored
+    u_hp = -xp.asarray(SIDE_SIGN) * (cfg.torso_kp[1] * (0.0 - theta) + cfg.torso_kd[1] * (0.0 - gyro[1]))
+    reg = xp.stack([u_hr * jc.stance, 0.0 * u_hp, u_hp * jc.stance, 0.0 * u_hp, 0.0 * u_hp, 0.0 * u_hp], axis=-1)
+    return xp.clip(u + reg, -limit, limit)

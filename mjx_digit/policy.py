@@ -1,0 +1,104 @@
+"""The linear policy pi(s) = M s of Section III-B, its sparsity masks (Section III-D) and hand-tuned starts.
+
+Observation (12, in this order): s = {psi, theta, e_phi, psi_dot, theta_dot, phi_dot, gamma, alpha,
+e_vx, e_vy, e_vz, v_x^d}. Action (5): a = {l, varphi, x', y', z'} (step length, ellipse yaw, shifts).
+The observation is mirrored for a right-leg swing (lateral quantities change sign) and the action is
+left-equivalent, so one matrix serves both legs. a = offset + M (s - mean) / std, clipped to the
+action limits of ControlConfig.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mjx_digit.config import ControlConfig
+
+OBS_NAMES = ("psi", "theta", "e_phi", "psi_dot", "theta_dot", "phi_dot", "gamma", "alpha", "e_vx", "e_vy", "e_vz", "v_x_d")
+ACTION_NAMES = ("step_length", "varphi", "x_shift", "y_shift", "z_shift")
+OBS_DIM, ACTION_DIM = len(OBS_NAMES), len(ACTION_NAMES)
+TASKS = ("slope", "stair", "command")
+
+# Sign of each observation under the left/right mirror (y -> -y): roll, yaw and lateral terms flip.
+MIRROR = np.array([-1, 1, -1, -1, 1, -1, -1, 1, 1, -1, 1, 1], dtype=np.float32)
+
+_O = {n: i for i, n in enumerate(OBS_NAMES)}
+_A = {n: i for i, n in enumerate(ACTION_NAMES)}
+
+# Non-zero entries each task may learn, (action, observation, why). Section III-D.
+_STABILISATION = [
+    ("step_length", "theta", "sagittal: l corrects a disturbance in torso pitch"),
+    ("step_length", "theta_dot", "sagittal: ... and its rate"),
+    ("varphi", "e_phi", "coronal: varphi corrects the heading error"),
+    ("x_shift", "e_vx", "sagittal: x' corrects the forward-velocity error"),
+    ("y_shift", "psi", "transverse: y' corrects a disturbance in torso roll"),
+    ("y_shift", "psi_dot", "transverse: ... and its rate"),
+    ("y_shift", "e_vy", "transverse: y' corrects the lateral-velocity error"),
+    ("z_shift", "e_vz", "sagittal: z' damps the torso's vertical oscillation"),
+]
+_SLOPE = [
+    ("step_length", "e_vx", "slope: l converges to a nominal step through e_vx (no velocity target)"),
+    ("x_shift", "gamma", "slope: x' follows the support-plane roll"),
+    ("x_shift", "alpha", "slope: x' follows the support-plane pitch"),
+    ("z_shift", "gamma", "slope: z' follows the support-plane roll"),
+    ("z_shift", "alpha", "slope: z' follows the support-plane pitch"),
+]
+_COMMAND = [
+    ("step_length", "v_x_d", "command: l is tied to the commanded heading velocity"),
+    ("x_shift", "gamma", "command: as slope"),
+    ("x_shift", "alpha", "command: as slope"),
+    ("z_shift", "gamma", "command: as slope"),
+    ("z_shift", "alpha", "command: as slope"),
+]
+_STAIR = [
+    ("step_length", "e_vx", "stair: l converges to a nominal step through e_vx"),
+    ("z_shift", "e_vx", "stair: a stub on a step jolts v_x; e_vx then raises z'"),
+]
+MASK_ENTRIES = {"slope": _STABILISATION + _SLOPE, "command": _STABILISATION + _COMMAND, "stair": _STABILISATION + _STAIR}
+
+
+def check_task(task: str) -> str:
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
+    return task
+
+
+def mask(task: str) -> np.ndarray:
+    """(5, 12) boolean sparsity mask of the task's learnable entries."""
+    m = np.zeros((ACTION_DIM, OBS_DIM), dtype=bool)
+    for a, o, _ in MASK_ENTRIES[check_task(task)]:
+        m[_A[a], _O[o]] = True
+    return m
+
+
+# Hand-tuned starts (raw units: mean 0, std 1). Capture-point-like foot placement: x' = -0.5 e_vx,
+# y' = -0.45 e_vy (lateral gain above 1/omega ~ 0.31 of the inverted pendulum), varphi = 0.4 e_phi.
+_HAND = {
+    "x_shift/e_vx": -0.5,
+    "y_shift/e_vy": -0.45,
+    "varphi/e_phi": 0.4,
+}
+# Fixed action offsets around the nominal gait: x' = -0.03 puts the feet under the COM, which sits
+# 2 cm behind the hips; terrain tasks step l0 = v_d / f for their small target velocity.
+TERRAIN_SPEED = 0.2  # m/s, the small positive target velocity of terrain tasks (Section IV-B)
+
+
+def hand_tuned(task: str, cfg: ControlConfig) -> np.ndarray:
+    """Hand-tuned initial matrix M0 (5, 12) for the task; zero outside the mask."""
+    m = np.zeros((ACTION_DIM, OBS_DIM), dtype=np.float32)
+    for key, v in _HAND.items():
+        a, o = key.split("/")
+        m[_A[a], _O[o]] = v
+    if check_task(task) == "command":
+        m[_A["step_length"], _O["v_x_d"]] = 1.0 / cfg.step_frequency
+    return m * mask(task)
+
+
+def action_offset(task: str, cfg: ControlConfig) -> np.ndarray:
+    ell0 = 0.0 if check_task(task) == "command" else TERRAIN_SPEED / cfg.step_frequency
+    return np.array([ell0, 0.0, -0.03, 0.0, 0.0], dtype=np.float32)
+
+
+def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
+    """pi(s) = M s on the normalised, mirrored observation, plus the fixed offset, clipped."""
+    a = offset + M @ ((obs - mean) / std)
+    return xp.clip(a, xp.asarray(cfg.action_low), xp.asarray(cfg.action_high))

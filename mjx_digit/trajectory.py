@@ -1,0 +1,42 @@
+"""The semi-elliptical foot trajectory of Section III-B, in the hip frame, left-equivalent.
+
+Positions are toe (ankle-joint) positions relative to the hip-roll joint in the torso frame. The right
+leg uses the same parameters through the mirror y -> -y ("symmetric conventions removed outside the
+policy, and a mirrored transformation applied per leg").
+"""
+
+from __future__ import annotations
+
+import math
+
+from mjx_digit.config import ControlConfig
+
+
+def mirror(p, side, xp):
+    """Left-equivalent <-> actual coordinates of a leg: y is negated for the right leg (side = -1)."""
+    one = xp.ones_like(side)
+    return p * xp.stack([one, side, one])
+
+
+def landing_point(action, cfg: ControlConfig, xp):
+    """Touch-down point of the swing ellipse from the action a = (l, varphi, x', y', z').
+
+    The ellipse's centre is the nominal toe position shifted by (x', y', z'); its major axis, of length
+    l (step length), is turned by varphi about the vertical; the foot lands at its front end.
+    """
+    ell, phi, dx, dy, dz = action[0], action[1], action[2], action[3], action[4]
+    x0, y0, z0 = cfg.nominal_toe
+    return xp.stack([x0 + dx + 0.5 * ell * xp.cos(phi), y0 + dy + 0.5 * ell * xp.sin(phi), z0 + dz])
+
+
+def swing_point(tau, start, land, cfg: ControlConfig, xp):
+    """Semi-ellipse from `start` (the lift-off point) to `land` at phase tau in [0, 1].
+
+    Horizontal: start + (land - start) (1 - cos pi tau) / 2; vertical: the same blend plus
+    h sin(pi tau). With start = centre - l/2 this is exactly the paper's semi-ellipse
+    x = x' - (l/2) cos(pi tau), z = z' + h sin(pi tau); starting from the measured lift-off point
+    instead avoids a jump of the target when the previous step ended early (premature touchdown).
+    """
+    b = 0.5 * (1.0 - xp.cos(math.pi * tau))
+    lift = cfg.swing_height * xp.sin(math.pi * tau)
+    return start + (land - start) * b + xp.stack([0.0 * lift, 0.0 * lift, lift])
