@@ -112,8 +112,6 @@ def run_training(
     if os.path.exists(config_path):
         with open(config_path) as f:
             _check_same_run(json.load(f), record, config_path)
-    with open(config_path, "w") as f:
-        json.dump(record, f, indent=2)
 
     state = ars.place_state(state, devices)
     manager = ocp.CheckpointManager(
@@ -128,6 +126,8 @@ def run_training(
         if latest is not None:
             abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, state)
             state = manager.restore(latest, args=ocp.args.StandardRestore(abstract))
+        with open(config_path, "w") as f:
+            json.dump(record, f, indent=2)
         start = int(state.iteration)
         _rewrite_csv(csv_path, start)
         new_csv = not os.path.exists(csv_path)
@@ -197,6 +197,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--step-size", type=float, help="ARS step size alpha")
     parser.add_argument("--noise", type=float, help="exploration noise nu")
     parser.add_argument("--optimizer", choices=("sgd", "adam"), help="sgd = plain ARS")
+    parser.add_argument("--normalize-observations", action=argparse.BooleanOptionalAction,
+                        help="running mean/std normaliser of ARS V2 (default on); off keeps the "
+                             "policy in the raw units of the hand-tuned start")
     parser.add_argument("--checkpoint-every", type=int, help="iterations between checkpoints")
     parser.add_argument("--seed", type=int, help="PRNG seed (same seed, same device: same result)")
     parser.add_argument("--run-dir", help="run directory (default runs/<task>-<preset>-seed<S>)")

@@ -9,6 +9,7 @@ high when M stabilises the system.
 from __future__ import annotations
 
 import csv
+import io
 import dataclasses
 import json
 import os
@@ -26,7 +27,7 @@ import pytest
 
 from mjx_digit import ars
 from mjx_digit.config import ARSConfig
-from mjx_digit.train import RunDirError, run_training
+from mjx_digit.train import ProgressBar, RunDirError, run_training
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 TOY_STEPS = 16
@@ -385,8 +386,27 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     assert train.main(args) == 2  # the run exists: --resume or another directory
     assert "already holds checkpoints" in capsys.readouterr().err
     assert train.main(args + ["--resume", "--iterations", "4"]) == 0
+    assert train.main(args + ["--resume", "--no-normalize-observations"]) == 2  # not this run's config
+    assert "differs in ['normalize_observations']" in capsys.readouterr().err
     with open(run_dir / "metrics.csv") as f:
         assert [int(r["iteration"]) for r in csv.DictReader(f)] == [1, 2, 3, 4]
     with pytest.raises(SystemExit) as exit_info:
         train.main(args + ["--top", "9"])  # more than the preset's 4 directions
     assert exit_info.value.code == 2
+
+
+def test_progress_bar_redraws_on_a_terminal_and_prints_lines_otherwise():
+    metrics = {"return_mean": 1.5, "return_best_dir": 2.0, "episode_length_mean": 900.0,
+               "survival_rate": 0.5, "nan_count": 0.0, "env_steps_per_s": 12345.0}
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    terminal, log = Terminal(), io.StringIO()
+    for it in (1, 2):
+        ProgressBar(2, terminal)(it, metrics)
+        ProgressBar(2, log)(it, metrics)
+    assert terminal.getvalue().startswith("\r[############............] it 1/2")
+    assert terminal.getvalue().count("\n") == 1 and "12,345 env-steps/s" in terminal.getvalue()
+    assert log.getvalue().splitlines()[1].startswith("it 2/2  return mean 1.500 best 2.000")
