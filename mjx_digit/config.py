@@ -91,22 +91,22 @@ class ControlConfig:
     "left-equivalent" (the right leg is mirrored y -> -y).
     """
 
-    control_dt: float = 0.01  # s, rate of policy, trajectory, IK and contact logic (100 Hz)
+    control_dt: float = 0.008  # s, rate of policy, trajectory, IK and contact logic (125 Hz, 2 sim steps)
     step_frequency: float = 2.0  # Hz, phase tau advances by step_frequency * control_dt
     touchdown_min_phase: float = 0.5  # a premature touchdown resets tau only after this phase
     swing_height: float = 0.08  # m, h of the semi-ellipse
     nominal_toe: tuple = (0.006, 0.029, -0.90)  # m, (x, y, z) of the ellipse centre with zero shifts
-    nominal_height: float = 0.965  # m, pelvis height above the stance foot's sole when walking
+    nominal_height: float = 0.93  # m, pelvis height above the ground when walking (measured, flat)
     velocity_filter_tau: float = 0.05  # s, first-order filter on the torso velocity
     # Swing-leg joint PD (hip roll, yaw, pitch, knee, toe pitch, toe roll)
     swing_kp: tuple = (400.0, 100.0, 400.0, 1000.0, 200.0, 40.0)
     swing_kd: tuple = (10.0, 5.0, 10.0, 25.0, 4.0, 1.0)
     # Stance leg: knee and hip yaw PD; hip roll/pitch by torso regulation; ankle passive (zero gains)
-    stance_kp: tuple = (0.0, 100.0, 0.0, 2500.0, 0.0, 0.0)
-    stance_kd: tuple = (0.0, 5.0, 0.0, 40.0, 0.0, 0.0)
+    stance_kp: tuple = (0.0, 300.0, 0.0, 2500.0, 0.0, 0.0)
+    stance_kd: tuple = (0.0, 10.0, 0.0, 40.0, 0.0, 0.0)
     # Torso regulation (Section III-C, "Torso Regulation"): P/D on torso roll (hip roll) and pitch (hip pitch)
-    torso_kp: tuple = (600.0, 600.0)
-    torso_kd: tuple = (60.0, 60.0)
+    torso_kp: tuple = (1200.0, 1200.0)
+    torso_kd: tuple = (120.0, 120.0)
     # Ankle regulation (Section III-C): constant offsets of our model, the analogues of the paper's
     # 0.366 (Digit's 21.5 deg hip splay: ours has none, so 0) and 0.065 (toe-pitch ref - hip-pitch ref).
     ankle_roll_offset: float = 0.0
