@@ -62,10 +62,10 @@ class RolloutResult:
     obs_count:  f32[P] or f32[]  number of observations summed.
 
     Per-rollout statistics ([P, 12], [P]) are preferred: the trainer itself drops those of failed
-    rollouts, and their sum is taken after the results are gathered, so a sharded run reduces in the
-    same order as a single-device one (bitwise-equal results). Statistics already summed over the
-    batch ([12], []) are accepted too; they must then leave out NaN rollouts themselves, and a
-    non-finite sum skips that iteration's normaliser update.
+    rollouts, and their sum over the batch is taken after the results are gathered, in the same
+    order as on one device. Statistics already summed over the batch ([12], []) are accepted too;
+    they must then leave out NaN rollouts themselves, and a non-finite sum skips that iteration's
+    normaliser update.
     """
 
     returns: jax.Array
@@ -228,8 +228,10 @@ def make_iteration(
     """One compiled ARS V2-t iteration ``state -> (state, metrics)`` (see the module docstring).
 
     With several ``devices`` (default ``jax.devices()``) the P rollouts are split along the batch axis
-    over a 1-D mesh (``NamedSharding``); everything else is replicated, so the result equals that of
-    one device. P must then be a multiple of the number of devices.
+    over a 1-D mesh (``NamedSharding``) and everything else is replicated, so the trainer computes
+    exactly what it computes on one device; only the rollout's own arithmetic may round differently
+    on the smaller per-device batch (XLA compiles it for that size), so results agree bitwise or to
+    float32 rounding. P must be a multiple of the number of devices.
 
     Metrics (scalars): ``return_mean``, ``return_max`` (over rollouts, failed ones at their replaced
     return), ``return_best_dir`` (best ``max(r+, r-)``), ``episode_length_mean``, ``survival_rate``

@@ -47,10 +47,20 @@ class RunDirError(RuntimeError):
     """The run directory does not fit the request (existing run without --resume, other config)."""
 
 
+def _json_value(obj: Any) -> Any:
+    """JSON form of the values a configuration holds besides plain types: dataclasses, arrays."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.asdict(obj)
+    if isinstance(obj, (np.ndarray, np.generic, jax.Array)):
+        return np.asarray(obj).tolist()
+    raise TypeError(f"cannot save a {type(obj).__name__} in config.json")
+
+
 def _config_record(cfg: ARSConfig, M0: np.ndarray, mask: np.ndarray,
                    run_info: Mapping[str, Any]) -> dict[str, Any]:
-    return {"ars": dataclasses.asdict(cfg), "M0": M0.tolist(), "mask": mask.tolist(),
-            "run": dict(run_info)}
+    """What config.json holds, as plain JSON values (so it compares equal to the file's content)."""
+    record = {"ars": cfg, "M0": M0, "mask": mask, "run": dict(run_info)}
+    return json.loads(json.dumps(record, default=_json_value))
 
 
 def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -> None:
@@ -91,7 +101,7 @@ def run_training(
 ) -> ars.ARSState:
     """Run ARS until ``cfg.iterations`` iterations are done and return the final state.
 
-    ``run_info`` (JSON-serialisable: task, preset, environment settings) is saved in ``config.json``
+    ``run_info`` (task, preset, environment settings; JSON values, dataclasses or arrays) is saved in ``config.json``
     beside the ARS configuration, M0 and the mask. Without ``resume`` the run directory must hold no
     checkpoint; with it, training continues from the newest finished checkpoint (or from the start if
     there is none yet) and the configuration must equal the saved one except for ``iterations``. The
@@ -242,7 +252,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     run_info = {"task": args.task, "preset": args.preset,
                 "env": extra_info.get("config", {}), "model_sha256": extra_info["model_sha256"]}
     print(json.dumps({"run_dir": run_dir, "ars": dataclasses.asdict(cfg), "run": run_info,
-                      "devices": [str(device) for device in jax.devices()]}, indent=2))
+                      "devices": [str(device) for device in jax.devices()]},
+                     indent=2, default=_json_value))
     try:
         state = run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
                              progress=ProgressBar(cfg.iterations), run_info=run_info)

@@ -370,7 +370,7 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
         calls.append((task, preset))
         return toy_rollout, M0, MASK, {"model_sha256": "0" * 64, "export_fields": extras,
                                        "episode_seconds": TOY_STEPS, "step_seconds": 1.0,
-                                       "config": {"terrain": "toy"}}
+                                       "config": {"terrain": TOY_CFG, "gains": np.ones(2)}}
 
     fake_env = type(sys)("mjx_digit.env")
     fake_env.make_task = make_task
@@ -382,7 +382,9 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     assert '"episodes_per_direction": 1' in out and "it 3/3" in out and calls == [("stair", "smoke")]
     policy = load_policy(str(run_dir / "policy.npz"), expected_model_sha256="0" * 64)
     assert policy.task == "stair"
-    assert json.loads(policy.config)["ars"]["seed"] == 4
+    saved = json.loads(policy.config)
+    assert saved["ars"]["seed"] == 4 and saved["run"]["env"]["gains"] == [1.0, 1.0]
+    assert saved["run"]["env"]["terrain"]["directions"] == TOY_CFG.directions  # a dataclass, saved
     assert train.main(args) == 2  # the run exists: --resume or another directory
     assert "already holds checkpoints" in capsys.readouterr().err
     assert train.main(args + ["--resume", "--iterations", "4"]) == 0
