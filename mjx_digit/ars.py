@@ -131,12 +131,21 @@ def _check_matrix(name: str, value, dtype) -> np.ndarray:
     return array
 
 
-def init(cfg: ARSConfig, M0, mask, key) -> ARSState:
+def _replicated(devices: Sequence[jax.Device] | None) -> jax.sharding.NamedSharding:
+    """Replicated sharding over a 1-D mesh (axis "rollouts") of ``devices`` (default: all)."""
+    mesh = jax.sharding.Mesh(np.array(list(jax.devices() if devices is None else devices)),
+                             ("rollouts",))
+    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
+
+
+def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = None) -> ARSState:
     """State before the first iteration: ``M = M0`` (the task's hand-tuned warm start), an empty
-    normaliser (mean 0, std 1 until observations arrive) and a fresh optimizer state.
+    normaliser (mean 0, std 1 until observations arrive) and a fresh optimizer state, replicated on
+    ``devices`` (default all) as :func:`make_iteration` with the same devices expects it, so the
+    first call and every later one hit the same compiled function.
 
     ``M0`` must be zero outside ``mask``: those entries are never searched, so a non-zero one would be
-    a hidden constant of the policy.
+    a hidden constant of the policy. ``key`` is a raw ``jax.random.PRNGKey``.
     """
     M0 = _check_matrix("M0", M0, np.float32)
     mask = _check_matrix("mask", mask, bool)
@@ -144,7 +153,7 @@ def init(cfg: ARSConfig, M0, mask, key) -> ARSState:
     if outside.size:
         raise ValueError(f"M0 has non-zero entries outside the mask at (row, col) {outside.tolist()}")
     M = jnp.asarray(M0)
-    return ARSState(
+    state = ARSState(
         M=M,
         mask=jnp.asarray(mask),
         normalizer=NormalizerState(
@@ -156,6 +165,7 @@ def init(cfg: ARSConfig, M0, mask, key) -> ARSState:
         key=jnp.asarray(key, dtype=jnp.uint32),
         iteration=jnp.zeros((), jnp.int32),
     )
+    return jax.device_put(state, _replicated(devices))
 
 
 def normalizer_mean_std(cfg: ARSConfig, normalizer: NormalizerState) -> tuple[jax.Array, jax.Array]:
@@ -246,9 +256,8 @@ def make_iteration(
     if p % len(devices):
         raise ValueError(f"{p} rollouts (2 x {k} directions x {e} episodes) cannot be split evenly "
                          f"over {len(devices)} devices")
-    mesh = jax.sharding.Mesh(np.array(devices), ("rollouts",))
-    replicated = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
-    split = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rollouts"))
+    replicated = _replicated(devices)
+    split = jax.sharding.NamedSharding(replicated.mesh, jax.sharding.PartitionSpec("rollouts"))
     optimizer = make_optimizer(cfg)
 
     def iteration(state: ARSState) -> tuple[ARSState, dict[str, jax.Array]]:
@@ -314,9 +323,3 @@ def make_iteration(
 
     return jax.jit(iteration, in_shardings=replicated, out_shardings=replicated)
 
-
-def place_state(state: ARSState, devices: Sequence[jax.Device] | None = None) -> ARSState:
-    """Put every array of ``state`` replicated on ``devices`` (as :func:`make_iteration` expects)."""
-    devices = list(jax.devices() if devices is None else devices)
-    mesh = jax.sharding.Mesh(np.array(devices), ("rollouts",))
-    return jax.device_put(state, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))

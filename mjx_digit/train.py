@@ -117,13 +117,12 @@ def run_training(
     os.makedirs(run_dir, exist_ok=True)
     config_path = os.path.join(run_dir, "config.json")
     csv_path = os.path.join(run_dir, "metrics.csv")
-    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed))
+    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed), devices)
     record = _config_record(cfg, np.asarray(state.M), np.asarray(state.mask), run_info or {})
     if os.path.exists(config_path):
         with open(config_path) as f:
             _check_same_run(json.load(f), record, config_path)
 
-    state = ars.place_state(state, devices)
     manager = ocp.CheckpointManager(
         os.path.join(run_dir, "checkpoints"),
         options=ocp.CheckpointManagerOptions(max_to_keep=cfg.checkpoints_kept,

@@ -116,6 +116,20 @@ def test_init_rejects_bad_warm_start():
         ars.init(TOY_CFG, np.full((5, 12), np.nan), np.ones((5, 12)), jax.random.PRNGKey(0))
 
 
+def test_one_compilation_for_every_iteration():
+    traces = []
+
+    def counted(m_batch, obs_mean, obs_std, key):
+        traces.append(1)  # runs only while JAX traces, i.e. once per compilation
+        return toy_rollout(m_batch, obs_mean, obs_std, key)
+
+    iteration = ars.make_iteration(TOY_CFG, counted)
+    state = _state()
+    for _ in range(3):
+        state, _ = iteration(state)
+    assert len(traces) == 1
+
+
 def test_rollout_result_shapes_are_checked():
     def wrong(m_batch, obs_mean, obs_std, key):
         return toy_rollout(m_batch, obs_mean, obs_std, key).replace(returns=jnp.zeros(3))
@@ -308,7 +322,7 @@ from mjx_digit import ars
 out = {{"devices": len(jax.devices())}}
 for name, devices in (("one", jax.devices()[:1]), ("two", jax.devices())):
     step = ars.make_iteration(TOY_CFG, nan_rollout, devices)
-    state = ars.place_state(ars.init(TOY_CFG, M0, MASK, jax.random.PRNGKey(3)), devices)
+    state = ars.init(TOY_CFG, M0, MASK, jax.random.PRNGKey(3), devices)
     for it in range(1, 5):
         state, metrics = step(state)
         out[f"{{name}}_{{it}}"] = [np.asarray(x).tolist() for x in jax.tree.leaves(state)]
