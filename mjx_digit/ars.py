@@ -108,13 +108,12 @@ class ARSState:
     iteration: jax.Array  # i32[], iterations completed
 
 
+_OPTIMIZERS = {"sgd": optax.sgd, "adam": optax.adam}  # the names ARSConfig.optimizer accepts
+
+
 def make_optimizer(cfg: ARSConfig) -> optax.GradientTransformation:
     """The optax transformation that applies the ARS step: SGD (plain ARS) or Adam."""
-    if cfg.optimizer == "sgd":
-        return optax.sgd(cfg.step_size)
-    if cfg.optimizer == "adam":
-        return optax.adam(cfg.step_size)
-    raise ValueError(f"unknown optimizer {cfg.optimizer!r}: expected 'sgd' or 'adam'")
+    return _OPTIMIZERS[cfg.optimizer](cfg.step_size)
 
 
 def _check_matrix(name: str, value, dtype) -> np.ndarray:
