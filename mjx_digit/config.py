@@ -123,3 +123,29 @@ class ControlConfig:
     # foot's inner edge off the midline, which is why the model needs no foot-foot contact pair.
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
     action_high: tuple = (0.40, 0.35, 0.25, 0.15, 0.06)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """The training environment of Section IV: episodes, commands, rewards, termination."""
+
+    episode_seconds: float = 7.5  # the paper's 15 000 simulation steps at Digit's 2 kHz
+    init_noise: float = 0.02  # rad, uniform noise on the actuated joints at reset
+    terrain_speed: float = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B)
+    # Command task (Section V-A): a new command every period, each change bounded, kept in range
+    command_period: float = 3.0  # s
+    command_dvx: float = 0.2  # m/s
+    command_dvy: float = 0.1  # m/s
+    command_dyaw_deg: float = 2.5
+    command_vx_range: tuple = (0.0, 0.5)
+    command_vy_range: tuple = (-0.15, 0.15)
+    # Rewards (Section IV-A): Gaussian kernels G_w(x) = exp(-w x^2) and the progress term W dx
+    w_roll: float = 45.0  # rad^-2
+    w_pitch: float = 45.0  # rad^-2
+    w_yaw: float = 35.0  # rad^-2, on the heading error
+    w_height: float = 800.0  # m^-2, on the pelvis height error above the terrain
+    w_velocity: float = 30.0  # (m/s)^-2, command reward, on the heading-velocity error
+    progress_weight: float = 1000.0  # W per metre along the heading direction
+    # Termination: a fall (pelvis too low above the terrain, torso tilted) or a non-finite state
+    fall_height: float = 0.6  # m
+    max_tilt: float = 0.6  # rad

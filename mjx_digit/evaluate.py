@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from mjx_digit import policy, rollout
-from mjx_digit.config import ControlConfig, StandConfig
+from mjx_digit.config import ControlConfig, EnvConfig, StandConfig
 from mjx_digit.model import indices, load_mj_model, put_mjx
 
 POLICIES = ("stand",) + tuple(f"hand-tuned-{t}" for t in policy.TASKS)
@@ -64,8 +64,8 @@ def _setup(args, ix, cfg: ControlConfig):
         M=policy.hand_tuned(task, cfg),
         mean=np.zeros(policy.OBS_DIM, np.float32),
         std=np.ones(policy.OBS_DIM, np.float32),
-        offset=policy.action_offset(task, cfg),
-        command=np.array([args.speed if task == "command" else policy.TERRAIN_SPEED, 0.0, 0.0], np.float32),
+        offset=policy.action_offset(task, cfg, EnvConfig().terrain_speed),
+        command=np.array([args.speed if task == "command" else EnvConfig().terrain_speed, 0.0, 0.0], np.float32),
     )
     return rollout.walking(cfg), walker, cfg.nominal_height
 
@@ -82,9 +82,9 @@ def run_episodes(args, cfg: ControlConfig = ControlConfig()):
     if args.backend == "mjx":
         import jax
 
-        fn = rollout.mjx_episode_fn(put_mjx(m), ix, cfg, controller, n_control)
-        batched = jax.jit(jax.vmap(fn, in_axes=(0, None)))
-        logs = jax.device_get(batched(qpos0, walker))
+        fn = rollout.mjx_episode_fn(ix, cfg, controller, n_control, m.opt.timestep)
+        batched = jax.jit(jax.vmap(fn, in_axes=(None, 0, None)))
+        logs = jax.device_get(batched(put_mjx(m), qpos0, walker))
         logs = rollout.StepLog(*(np.asarray(x) for x in logs))
     else:
         eps = [rollout.mujoco_episode(m, ix, cfg, controller, n_control, q, walker) for q in qpos0]

@@ -133,13 +133,21 @@ def ankle_targets(hip_roll, hip_pitch, psi_m, theta, gamma_m, alpha, cfg: Contro
     )
 
 
-def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset, cfg: ControlConfig, xp):
-    """One control step: returns (gait state, joint command, mirrored observation)."""
+def observe(gs: GaitState, robot: RobotState, command, cfg: ControlConfig, xp):
+    """Phase update, then the policy's observation, mirrored for a right-leg swing.
+    Returns (gait state, observation)."""
     gs = update_phase(gs, robot, cfg, xp)
-    side = _side(gs.swing, xp)  # S_f of the paper is -side
     mirror = xp.where(gs.swing == 0, xp.ones(policy.OBS_DIM), xp.asarray(policy.MIRROR))
-    obs = observation(robot, gs, command, xp) * mirror
-    action = policy.act(M, obs, mean, std, offset, cfg, xp)
+    return gs, observation(robot, gs, command, xp) * mirror
+
+
+def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, xp):
+    """The joint-level command for an action (left-equivalent): swing leg on the trajectory through IK
+    with ankle regulation; stance leg holding its length, torso regulation on its hip.
+    Returns (gait state with the action recorded, JointCommand)."""
+    side = _side(gs.swing, xp)  # S_f of the paper is -side
+    psi_m = robot.rpy[0] * side  # mirrored roll and support-plane roll
+    gamma_m = gs.plane[0] * side
 
     # swing leg: trajectory -> IK -> joint targets, ankle regulation from the measured hips
     land = trajectory.landing_point(action, cfg, xp)
@@ -147,7 +155,7 @@ def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset
     hip_yaw = -action[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
     hr, _, hp, knee = _unstack(kinematics.leg_ik(target, hip_yaw, 1, xp))
     q_sw = _pick(robot.q, gs.swing) * side  # measured swing-leg joints, left-equivalent
-    tr, tp = ankle_targets(q_sw[0], q_sw[2], obs[0], robot.rpy[1], obs[6], obs[7], cfg)
+    tr, tp = ankle_targets(q_sw[0], q_sw[2], psi_m, robot.rpy[1], gamma_m, gs.plane[1], cfg)
     swing_q = xp.stack([hr, hip_yaw, hp, knee, tp, tr]) * side
 
     # stance leg: knee holds the leg length at the current toe x, y; hip yaw returns to 0
@@ -155,14 +163,24 @@ def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset
     toe_st = trajectory.mirror(_pick(robot.toe, stance), -side, xp)
     z_st = cfg.nominal_toe[2] + action[4]
     knee_st = kinematics.leg_ik(xp.stack([toe_st[0], toe_st[1], z_st]), 0.0 * hip_yaw, 1, xp)[3]
-    stance_q = xp.stack([0.0 * knee_st, 0.0 * knee_st, 0.0 * knee_st, knee_st, 0.0 * knee_st, 0.0 * knee_st]) * -side
+    zero = 0.0 * knee_st
+    stance_q = xp.stack([zero, zero, zero, knee_st, zero, zero]) * -side
 
     is_swing = xp.stack([gs.swing == 0, gs.swing == 1])[:, None]
     kp = xp.where(is_swing, xp.asarray(cfg.swing_kp), xp.asarray(cfg.stance_kp))
     kd = xp.where(is_swing, xp.asarray(cfg.swing_kd), xp.asarray(cfg.stance_kd))
     q_target = xp.where(is_swing, swing_q[None, :], stance_q[None, :])
     jc = JointCommand(q_target=q_target, kp=kp, kd=kd, stance=(~is_swing[:, 0]).astype(q_target.dtype))
-    return gs._replace(action=action), jc, obs
+    return gs._replace(action=action), jc
+
+
+def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset, cfg: ControlConfig, xp):
+    """One control step with the linear policy: observe, act, command. Returns (gait state, joint command,
+    mirrored observation)."""
+    gs, obs = observe(gs, robot, command, cfg, xp)
+    action = policy.act(M, obs, mean, std, offset, cfg, xp)
+    gs, jc = joint_command(gs, robot, action, cfg, xp)
+    return gs, jc, obs
 
 
 def stand_command(ix: Indices, cfg: StandConfig) -> JointCommand:

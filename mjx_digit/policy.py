@@ -77,10 +77,6 @@ _HAND = {
     "y_shift/e_vy": -0.45,
     "varphi/e_phi": 0.4,
 }
-# Fixed action offsets around the nominal gait: x' = -0.03 puts the feet under the COM, which sits
-# 2 cm behind the hips; terrain tasks step l0 = v_d / f for their small target velocity.
-TERRAIN_SPEED = 0.2  # m/s, the small positive target velocity of terrain tasks (Section IV-B)
-
 
 def hand_tuned(task: str, cfg: ControlConfig) -> np.ndarray:
     """Hand-tuned initial matrix M0 (5, 12) for the task; zero outside the mask."""
@@ -93,8 +89,10 @@ def hand_tuned(task: str, cfg: ControlConfig) -> np.ndarray:
     return m * mask(task)
 
 
-def action_offset(task: str, cfg: ControlConfig) -> np.ndarray:
-    ell0 = 0.0 if check_task(task) == "command" else TERRAIN_SPEED / cfg.step_frequency
+def action_offset(task: str, cfg: ControlConfig, terrain_speed: float) -> np.ndarray:
+    """Fixed action offsets around the nominal gait: x' = -0.03 puts the feet under the COM, which sits
+    2 cm behind the hips; terrain tasks step l0 = v_d / f for their small target velocity v_d."""
+    ell0 = 0.0 if check_task(task) == "command" else terrain_speed / cfg.step_frequency
     return np.array([ell0, 0.0, -0.03, 0.0, 0.0], dtype=np.float32)
 
 

@@ -92,33 +92,47 @@ def _log(qpos, sensordata, robot, gs, ix, xp) -> StepLog:
     )
 
 
-def mjx_episode_fn(mx, ix: Indices, cfg: ControlConfig, controller: Controller, n_control: int):
-    """f(qpos0, walker) -> StepLog of n_control steps (leading axis time): one MJX episode, pure.
-    Wrap in jax.jit(jax.vmap(...)) to run a batch."""
+def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int):
+    """n_sub simulation steps of MJX under the joint command `jc` (PD + torso regulation each step)."""
     import jax
     import jax.numpy as jnp
     from mujoco import mjx
 
-    n_sub = n_substeps(float(mx.opt.timestep), cfg)
     limit = jnp.asarray(ix.ctrl_limit)
 
-    def control(carry, _):
-        d, gs, walker = carry
-        robot = state.from_mjx(ix, d)
-        gs, jc = controller(gs, robot, walker, jnp)
+    def sub(d, _):
+        u = gait.joint_torques(jc, d.qpos[ix.act_qpos], d.qvel[ix.act_qvel], d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
+        return mjx.step(mx, d.replace(ctrl=jnp.zeros(ix.nu).at[ix.actuator].set(u))), None
 
-        def sub(d, _):
-            u = gait.joint_torques(jc, d.qpos[ix.act_qpos], d.qvel[ix.act_qvel], d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
-            return mjx.step(mx, d.replace(ctrl=jnp.zeros(ix.nu).at[ix.actuator].set(u))), None
+    return jax.lax.scan(sub, d, None, length=n_sub)[0]
 
-        d, _ = jax.lax.scan(sub, d, None, length=n_sub)
-        return (d, gs, walker), _log(d.qpos, d.sensordata, robot, gs, ix, jnp)
 
-    def episode(qpos0, walker):
-        d = mjx.kinematics(mx, mjx.make_data(mx).replace(qpos=qpos0))
+def mjx_init(mx, ix: Indices, qpos0):
+    """mjx.Data at qpos0 at rest, with its kinematics (positions, frames) computed."""
+    from mujoco import mjx
+
+    return mjx.kinematics(mx, mjx.make_data(mx).replace(qpos=qpos0))
+
+
+def mjx_episode_fn(ix: Indices, cfg: ControlConfig, controller: Controller, n_control: int, timestep: float):
+    """f(mx, qpos0, walker) -> StepLog of n_control steps (leading axis time): one MJX episode, pure.
+    Wrap in jax.jit(jax.vmap(...)) to run a batch (mx batched too where each member has its terrain)."""
+    import jax
+    import jax.numpy as jnp
+
+    n_sub = n_substeps(timestep, cfg)
+
+    def episode(mx, qpos0, walker):
+        def control(carry, _):
+            d, gs = carry
+            robot = state.from_mjx(ix, d)
+            gs, jc = controller(gs, robot, walker, jnp)
+            d = simulate_mjx(mx, d, jc, ix, cfg, n_sub)
+            return (d, gs), _log(d.qpos, d.sensordata, robot, gs, ix, jnp)
+
+        d = mjx_init(mx, ix, qpos0)
         gs = gait.init_gait(state.from_mjx(ix, d), jnp)
-        _, logs = jax.lax.scan(control, (d, gs, walker), None, length=n_control)
-        return logs
+        return jax.lax.scan(control, (d, gs), None, length=n_control)[1]
 
     return episode
 

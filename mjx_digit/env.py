@@ -1,0 +1,249 @@
+"""The training environment of Section IV, functional and batched: `reset(mx, key, terrain)`,
+`step(mx, state, action)`, one env step = one control step of the linear policy.
+
+Each batch member has its own terrain (terrain.batch_model), drawn inside the compiled rollout, so
+drawing new terrains never recompiles. Rewards (Section IV-A), for terrain tasks
+
+    r = G_w1(psi) + G_w2(theta) + G_w3(e_phi) + G_w4(e_pz) + W dx                 (r_tp)
+
+and for the command task the progress term replaced by G_w5(e_v)                 (r_ccp)
+
+with G_w(x) = exp(-w x^2). An episode ends on a fall, on a non-finite simulator state (flagged; the
+batch goes on) or after EnvConfig.episode_seconds of simulated time.
+
+`make_task(task, preset)` packages this as the rollout function the ARS trainer needs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjx_digit import ars, gait, policy, rollout, state, terrain
+from mjx_digit.config import ControlConfig, EnvConfig, TerrainConfig
+from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
+
+TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
+
+
+class EnvState(NamedTuple):
+    data: object  # mjx.Data
+    gait: gait.GaitState
+    robot: state.RobotState  # at the last observation
+    obs: object  # (12,) mirrored observation for the next action
+    command: object  # (3,) v_x^d, v_y^d, phi^d
+    terrain: terrain.Terrain
+    key: object
+    t: object  # () int32 control steps taken
+    reward: object  # () last reward
+    done: object  # () bool, episode over (stays over)
+    nan: object  # () bool, ended by a non-finite simulator state
+
+
+@dataclasses.dataclass(frozen=True)
+class Env:
+    task: str
+    ctrl: ControlConfig = ControlConfig()
+    env: EnvConfig = EnvConfig()
+    terrain_cfg: TerrainConfig = TerrainConfig()
+
+    @property
+    def ground(self) -> str:
+        """The command task trains on flat ground: a plane, which collides cheaper than a heightfield."""
+        return "flat" if self.task == "command" else "hfield"
+
+    @property
+    def n_control(self) -> int:
+        return int(round(self.env.episode_seconds / self.ctrl.control_dt))
+
+    def mj_model(self):
+        return load_mj_model(self.ground, self.terrain_cfg)
+
+
+def _terrain_height(env: Env, ter: terrain.Terrain, pos):
+    if env.ground == "flat":
+        return 0.0 * pos[0]
+    return terrain.height(ter, pos[0], pos[1], jnp)
+
+
+def _initial_command(env: Env, key):
+    if env.task != "command":
+        return jnp.array([env.env.terrain_speed, 0.0, 0.0])
+    lo, hi = env.env.command_vx_range
+    return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=hi), 0.0, 0.0])
+
+
+def _next_command(env: Env, command, t, key):
+    """Command task: every command_period a new (v_x^d, v_y^d, phi^d), each change bounded (Section V-A)."""
+    if env.task != "command":
+        return command
+    period = int(round(env.env.command_period / env.ctrl.control_dt))
+    bound = jnp.array([env.env.command_dvx, env.env.command_dvy, math.radians(env.env.command_dyaw_deg)])
+    new = command + jax.random.uniform(key, (3,), minval=-1.0, maxval=1.0) * bound
+    lo = jnp.array([env.env.command_vx_range[0], env.env.command_vy_range[0], -jnp.inf])
+    hi = jnp.array([env.env.command_vx_range[1], env.env.command_vy_range[1], jnp.inf])
+    new = jnp.clip(new, lo, hi)
+    return jnp.where((t > 0) & (t % period == 0), new, command)
+
+
+def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
+    """r_tp (terrain tasks) or r_ccp (command task) of Section IV-A, for one control step."""
+    c = env.env
+    e_phi = jnp.arctan2(jnp.sin(command[2] - robot.rpy[2]), jnp.cos(command[2] - robot.rpy[2]))
+    r = (
+        jnp.exp(-c.w_roll * robot.rpy[0] ** 2)
+        + jnp.exp(-c.w_pitch * robot.rpy[1] ** 2)
+        + jnp.exp(-c.w_yaw * e_phi**2)
+        + jnp.exp(-c.w_height * height_err**2)
+    )
+    heading = jnp.array([jnp.cos(command[2]), jnp.sin(command[2])])
+    if env.task == "command":
+        e_v = jnp.linalg.norm(command[0:2] - vel[0:2])  # velocity in the heading frame vs (v_x^d, v_y^d)
+        return r + jnp.exp(-c.w_velocity * e_v**2)
+    return r + c.progress_weight * jnp.dot(d_pos[0:2], heading)
+
+
+def reset(env: Env, mx, key, ter: terrain.Terrain) -> EnvState:
+    """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry)."""
+    ix = indices()
+    k_noise, k_cmd, k_next = jax.random.split(key, 3)
+    noise = jax.random.uniform(k_noise, (2, 6), minval=-env.env.init_noise, maxval=env.env.init_noise)
+    d = rollout.mjx_init(mx, ix, rollout.perturbed_stand(ix, noise, jnp))
+    robot = state.from_mjx(ix, d)
+    command = _initial_command(env, k_cmd)
+    gs, obs = gait.observe(gait.init_gait(robot, jnp), robot, command, env.ctrl, jnp)
+    false = jnp.asarray(False)
+    return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false)
+
+
+def step(env: Env, mx, s: EnvState, action) -> EnvState:
+    """One control step: the action drives the gait controller for n_sub simulation steps; then the
+    next observation, reward and termination. A finished episode stays finished (reward 0)."""
+    ix = indices()
+    n_sub = rollout.n_substeps(float(mx.opt.timestep), env.ctrl)
+    gs, jc = gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
+    d = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, n_sub)
+    nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
+    robot = state.from_mjx(ix, d)
+    key, k_cmd = jax.random.split(s.key)
+    command = _next_command(env, s.command, s.t + 1, k_cmd)
+    gs, obs = gait.observe(gs, robot, command, env.ctrl, jnp)
+    pos = d.qpos[0:3]
+    height = pos[2] - _terrain_height(env, s.terrain, pos)
+    fell = (height < env.env.fall_height) | (jnp.abs(robot.rpy[0]) > env.env.max_tilt) | (jnp.abs(robot.rpy[1]) > env.env.max_tilt)
+    r = reward(env, robot, command, pos - s.data.qpos[0:3], height - env.ctrl.nominal_height, gs.vel)
+    alive = ~s.done
+    done = s.done | fell | nan | (s.t + 1 >= env.n_control)
+    r = jnp.where(alive & ~nan, r, 0.0)
+    # keep finite numbers in the carried state: a NaN episode is frozen at its last finite state
+    d = jax.tree_util.tree_map(lambda new, old: jnp.where(nan, old, new), d, s.data)
+    robot = jax.tree_util.tree_map(lambda new, old: jnp.where(nan, old, new), robot, s.robot)
+    obs = jnp.where(nan, s.obs, obs)
+    return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive))
+
+
+class EpisodeStats(NamedTuple):
+    ret: object  # () return
+    length: object  # () control steps survived
+    nan: object  # () bool
+    obs_sum: object  # (12,)
+    obs_sumsq: object  # (12,)
+    obs_count: object  # ()
+    x: object  # () distance walked along x (m)
+
+
+def episode(env: Env, mx, M, mean, std, offset, key, ter) -> EpisodeStats:
+    """One episode of the linear policy pi(s) = M s (normalised), pure and scan-compiled."""
+
+    def body(carry, _):
+        s, acc = carry
+        live = ~s.done
+        a = policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp)
+        w = live.astype(jnp.float32)
+        acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w)
+        s2 = step(env, mx, s, a)
+        return (s2, acc), (s2.reward, live)
+
+    s0 = reset(env, mx, key, ter)
+    zeros = jnp.zeros(policy.OBS_DIM)
+    (s, acc), (rewards, live) = jax.lax.scan(body, (s0, (zeros, zeros, jnp.asarray(0.0))), None, length=env.n_control)
+    return EpisodeStats(rewards.sum(), live.sum().astype(jnp.float32), s.nan, acc[0], acc[1], acc[2], s.data.qpos[0] - s0.data.qpos[0])
+
+
+def make_rollout_fn(env: Env, offset):
+    """The ARS rollout function: P policies, member p and p + P/2 share terrain and initial state
+    (paired antithetic rollouts), every member its own terrain drawn from the task's distribution."""
+    mx = put_mjx(env.mj_model())
+    offset = jnp.asarray(offset)
+
+    def rollout_fn(M_batch, mean, std, key):
+        P = M_batch.shape[0]
+        half = P // 2
+        k_ter, k_ep = jax.random.split(key)
+        ters = terrain.sample(k_ter, TASK_TERRAIN[env.task], half, env.terrain_cfg)
+        ters = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), ters)
+        keys = jax.random.split(k_ep, half)
+        keys = jnp.concatenate([keys, keys])
+        if env.ground == "hfield":
+            mx_b, axes = terrain.batch_model(mx, ters, env.terrain_cfg)
+        else:
+            mx_b, axes = mx, None
+        run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, offset, k, t), in_axes=(axes, 0, 0, 0))
+        st = run(mx_b, M_batch, keys, ters)
+        return ars.RolloutResult(
+            returns=st.ret, lengths=st.length, nan=st.nan, obs_sum=st.obs_sum, obs_sumsq=st.obs_sumsq, obs_count=st.obs_count
+        )
+
+    return rollout_fn
+
+
+# Typical spread of each observation while walking (rad, rad/s, m/s): the prior of the ARS running
+# normaliser. The hand-tuned start M0 (raw units) enters ARS as M0 * OBS_SCALE_PRIOR, so that with the
+# prior mean 0 and std OBS_SCALE_PRIOR the first iteration runs exactly the hand-tuned policy; the
+# prior's weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
+OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.3, 0.1, 0.1, 0.1, 0.1, 0.1, 0.2], np.float32)
+NORMALIZER_PRIOR_COUNT = 5000.0
+
+
+def export_fields(env: Env, offset) -> dict:
+    """The controller constants an exported policy carries (see README, "Exported policy")."""
+    c = env.ctrl
+    return {
+        "action_scale": np.ones(policy.ACTION_DIM, np.float32),
+        "action_offset": np.asarray(offset, np.float32),
+        "gait_frequency": np.float32(c.step_frequency),
+        "swing_height": np.float32(c.swing_height),
+        "nominal_ellipse": np.asarray(c.nominal_toe, np.float32),
+        "pd_kp": np.asarray(c.swing_kp + c.stance_kp, np.float32),
+        "pd_kd": np.asarray(c.swing_kd + c.stance_kd, np.float32),
+        "ankle_offsets": np.array([c.ankle_roll_offset, c.ankle_pitch_offset], np.float32),
+        "torso_gains": np.asarray(c.torso_kp + c.torso_kd, np.float32),
+    }
+
+
+def make_task(task: str, preset: str = "default"):
+    """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py)."""
+    from mjx_digit.train import PRESETS
+
+    policy.check_task(task)
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
+    env_cfg = EnvConfig()
+    env_cfg = dataclasses.replace(env_cfg, episode_seconds=PRESETS[preset].get("episode_seconds", env_cfg.episode_seconds))
+    env = Env(task, env=env_cfg)
+    offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed)
+    M0 = policy.hand_tuned(task, env.ctrl) * OBS_SCALE_PRIOR[None, :]
+    extra_info = {
+        "model_sha256": model_sha256(),
+        "export_fields": export_fields(env, offset),
+        "episode_seconds": env_cfg.episode_seconds,
+        "step_seconds": env.ctrl.control_dt,
+        "normalizer_prior": {"count": NORMALIZER_PRIOR_COUNT, "mean": np.zeros_like(OBS_SCALE_PRIOR), "std": OBS_SCALE_PRIOR},
+        "config": {"control": env.ctrl, "env": env_cfg, "terrain": env.terrain_cfg, "ground": env.ground},
+    }
+    return make_rollout_fn(env, offset), M0, policy.mask(task), extra_info

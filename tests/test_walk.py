@@ -1,0 +1,87 @@
+"""The gait controller walks under the hand-tuned linear policies; contact and support-plane estimates."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjx_digit import estimation, evaluate, gait, rollout, state
+from mjx_digit.config import ControlConfig, StandConfig
+from mjx_digit.model import MODEL_XML, indices, load_mj_model
+
+CFG = ControlConfig()
+
+
+def _run(*argv):
+    args = evaluate._parser().parse_args(list(argv))
+    logs, nominal = evaluate.run_episodes(args, CFG)
+    return evaluate.summarise(logs, nominal, args.fall_height, CFG.control_dt), logs
+
+
+@pytest.fixture(scope="module")
+def mjx_walk():
+    return _run("--policy", "hand-tuned-slope", "--seconds", "8", "--episodes", "4", "--backend", "mjx", "--seed", "1")
+
+
+def _assert_walked(s, logs, metres):
+    dist = logs.pos[:, -1, 0] - logs.pos[:, 0, 0]
+    assert s["success_rate"] == 1.0
+    assert dist.min() >= metres, f"shortest walk {dist.min():.2f} m < {metres} m"
+    assert s["roll_deg_max"] < 5.0 and s["pitch_deg_max"] < 5.0, s
+
+
+def test_native_slope_policy_walks_3m_in_20s():
+    s, logs = _run("--policy", "hand-tuned-slope", "--seconds", "20", "--episodes", "8", "--backend", "mujoco")
+    _assert_walked(s, logs, 3.0)
+
+
+def test_mjx_slope_policy_walks(mjx_walk):
+    s, logs = mjx_walk
+    _assert_walked(s, logs, 1.2)  # 8 s: the CPU-sized version of 3 m in 20 s
+
+
+@pytest.mark.parametrize("policy", ["hand-tuned-stair", "hand-tuned-command"])
+def test_native_other_policies_walk(policy):
+    s, logs = _run("--policy", policy, "--seconds", "10", "--episodes", "2", "--backend", "mujoco")
+    _assert_walked(s, logs, 1.5)
+
+
+def test_command_speed_is_tracked():
+    for speed in (0.15, 0.45):
+        s, _ = _run("--policy", "hand-tuned-command", "--seconds", "12", "--episodes", "1", "--backend", "mujoco", "--speed", str(speed))
+        assert s["success_rate"] == 1.0
+        assert abs(s["speed_mps_mean"] - speed) < 0.12, (speed, s["speed_mps_mean"])
+
+
+def test_contact_estimate_agrees_with_true_contact(mjx_walk):
+    """Spring-deflection contact vs the touch sensors (> 20 N), on >= 95 % of control steps."""
+    _, logs = mjx_walk
+    agree = (logs.contact == (logs.touch > 20.0)).mean()
+    assert agree >= 0.95, f"contact agreement {agree:.3f}"
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_support_plane_estimate_on_10deg_slope(axis):
+    """Feet set down on a plane tilted 10 deg (about x: roll, about y: pitch) with passive ankles, hips and
+    knees held by the stand PD: the filtered stance-foot orientation estimates the slope within 1 deg."""
+    ix = indices()
+    slope = np.deg2rad(10.0)
+    euler = " ".join(str(slope if i == axis else 0.0) for i in range(3))
+    xml = MODEL_XML.read_text().replace('<geom name="floor" type="plane"', f'<geom name="floor" type="plane" euler="{euler}"')
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    d.qpos[:] = ix.stand_qpos
+    d.qpos[2] += 0.03 + 0.13 * np.sin(slope)  # clear of the tilted floor
+    stand = gait.stand_command(ix, StandConfig())
+    passive_ankles = np.array([1, 1, 1, 1, 0, 0], np.float32)
+    hold = stand._replace(kp=stand.kp * passive_ankles, kd=stand.kd * passive_ankles + 0.5 * (1 - passive_ankles))
+    n_sub = rollout.n_substeps(m.opt.timestep, CFG)
+    acc = np.zeros(2)
+    for _ in range(int(0.8 / CFG.control_dt)):
+        for _ in range(n_sub):
+            u = gait.joint_torques(hold, d.qpos[ix.act_qpos], d.qvel[ix.act_qvel], d.qpos[3:7], d.qvel[3:6], ix.ctrl_limit, CFG, np)
+            d.ctrl[ix.actuator] = u
+            mujoco.mj_step(m, d)
+        acc = estimation.track_support_plane(acc, state.from_mujoco(ix, d).foot_rp, 1, True, CFG, np)
+    expected = np.where(np.arange(2) == axis, slope, 0.0)  # (gamma, alpha) = the plane's own rotation
+    err = np.rad2deg(np.abs(acc - expected))
+    assert err.max() < 1.0, f"support-plane estimate {np.rad2deg(acc)} deg, expected {np.rad2deg(expected)}"
