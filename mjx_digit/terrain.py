@@ -218,7 +218,9 @@ def _numbers(spec: str, name: str, body: str, counts: tuple[int, ...], usage: st
     words = [w.strip() for w in body.split(",")] if body.strip() else []
     if len(words) not in counts:
         want = str(counts[0]) if len(counts) == 1 else f"{counts[0]} to {counts[-1]}"
-        raise ValueError(f"terrain spec {spec!r}: {name!r} takes {want} number(s) ({usage}), got {len(words)}")
+        raise ValueError(
+            f"terrain spec {spec!r}: {name!r} takes {want} number(s) ({usage}), got {len(words)}"
+        )
     out = []
     for w in words:
         try:
@@ -261,7 +263,9 @@ def parse_spec(spec: str, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
         return _pack(VARYING, [cfg.segment_length] + degs, cfg)
     if name == "sine":
         amp, wavelength = _numbers(spec, name, body, (2,), "AMP_M,WAVELENGTH_M")
-        _check(spec, 0 <= amp <= MAX_SINE_AMPLITUDE, f"amplitude {amp} m is outside [0, {MAX_SINE_AMPLITUDE}] m")
+        _check(
+            spec, 0 <= amp <= MAX_SINE_AMPLITUDE, f"amplitude {amp} m is outside [0, {MAX_SINE_AMPLITUDE}] m"
+        )
         _check(
             spec,
             wavelength >= MIN_WAVELENGTH_CELLS * dx,
@@ -275,7 +279,8 @@ def parse_spec(spec: str, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
         _check(
             spec,
             length >= MIN_STEP_CELLS * dx,
-            f"step length {length} m is shorter than {MIN_STEP_CELLS} grid cells ({MIN_STEP_CELLS * dx:.3f} m)",
+            f"step length {length} m is shorter than {MIN_STEP_CELLS} grid cells "
+            f"({MIN_STEP_CELLS * dx:.3f} m)",
         )
         _check(spec, abs(rise) <= MAX_STEP_HEIGHT, f"step height {rise} m is beyond +-{MAX_STEP_HEIGHT} m")
         return _pack(STAIRS, [length, rise], cfg)

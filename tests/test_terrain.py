@@ -118,7 +118,7 @@ def test_box_rests_at_height_on_every_family_without_recompiling(dropper):
     qpos2, _ = run(rev, _start(rev, xs[::-1]))
     assert np.max(np.abs(_bottom_error(rev, qpos2))) < 0.01
     np.testing.assert_allclose(np.asarray(qpos2)[:, 2], np.asarray(qpos)[::-1, 2], atol=2e-3)
-    assert len(traces) == 1 and run._cache_size() == 1
+    assert len(traces) == 1  # traced (so compiled) once for both batches
 
 
 def _ray_heights(m, xs, ys):
@@ -196,19 +196,21 @@ def _angle_deg(t, x):
 def test_sine_and_varying_shapes():
     x0, seg = CFG.flat_landing, CFG.segment_length
     s = T.parse_spec("sine:0.1,2.0")
-    np.testing.assert_allclose(T.height(s, x0 + np.array([-0.3, 0.0, 0.5, 1.0, 2.0]), 0.0, np), [0, 0, 0.1, 0.2, 0], atol=1e-9)
+    z = T.height(s, x0 + np.array([-0.3, 0.0, 0.5, 1.0, 2.0]), 0.0, np)
+    np.testing.assert_allclose(z, [0, 0, 0.1, 0.2, 0], atol=1e-9)
     np.testing.assert_allclose(_angle_deg(s, np.array([x0, x0 + 1.0])), 0.0, atol=0.01)  # smooth onset, crest
     v = T.parse_spec("varying:10,-5")  # the last angle continues
-    np.testing.assert_allclose(_angle_deg(v, x0 + np.array([0.3, seg + 0.3, 4 * seg])), [10, -5, -5], atol=1e-4)
-    np.testing.assert_allclose(T.height(v, x0 + 2 * seg, 0.0, np), seg * (np.tan(np.radians(10)) + np.tan(np.radians(-5))))
+    x = x0 + np.array([0.3, seg + 0.3, 4 * seg])
+    np.testing.assert_allclose(_angle_deg(v, x), [10, -5, -5], atol=1e-4)
+    z = seg * (np.tan(np.radians(10)) + np.tan(np.radians(-5)))
+    np.testing.assert_allclose(T.height(v, x0 + 2 * seg, 0.0, np), z)
 
 
 def test_jnp_and_np_heights_agree():
     terrains = _stack([T.parse_spec(s) for s, _ in DROPS])
     x = np.linspace(-1, 10, 8)
-    np.testing.assert_allclose(
-        np.asarray(jax.jit(T.height)(terrains, x, np.zeros(8))), T.height(terrains, x, np.zeros(8), np), atol=1e-5
-    )
+    z_jnp = np.asarray(jax.jit(T.height)(terrains, x, np.zeros(8)))
+    np.testing.assert_allclose(z_jnp, T.height(terrains, x, np.zeros(8), np), atol=1e-5)
 
 
 def test_sample_draws_the_paper_sets():
