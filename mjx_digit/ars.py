@@ -36,7 +36,7 @@ The environment is not imported here: the trainer takes a pure ``rollout_fn`` (c
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import flax.struct
 import jax
@@ -130,6 +130,15 @@ def _check_matrix(name: str, value, dtype) -> np.ndarray:
     return array
 
 
+def _check_vector(name: str, value) -> np.ndarray:
+    array = np.asarray(value, np.float32)
+    if array.shape != (OBS_DIM,):
+        raise ValueError(f"{name} must have shape ({OBS_DIM},), got {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} has non-finite entries")
+    return array
+
+
 def _replicated(devices: Sequence[jax.Device] | None) -> jax.sharding.NamedSharding:
     """Replicated sharding over a 1-D mesh (axis "rollouts") of ``devices`` (default: all)."""
     mesh = jax.sharding.Mesh(np.array(list(jax.devices() if devices is None else devices)),
@@ -137,7 +146,8 @@ def _replicated(devices: Sequence[jax.Device] | None) -> jax.sharding.NamedShard
     return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
 
 
-def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = None) -> ARSState:
+def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = None,
+         normalizer_prior: Mapping[str, Any] | None = None) -> ARSState:
     """State before the first iteration: ``M = M0`` (the task's hand-tuned warm start), an empty
     normaliser (mean 0, std 1 until observations arrive) and a fresh optimizer state, replicated on
     ``devices`` (default all) as :func:`make_iteration` with the same devices expects it, so the
@@ -145,21 +155,37 @@ def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = N
 
     ``M0`` must be zero outside ``mask``: those entries are never searched, so a non-zero one would be
     a hidden constant of the policy. ``key`` is a raw ``jax.random.PRNGKey``.
+
+    Warm start under normalisation: ``M0`` is in raw observation units. With ``normalizer_prior``
+    (``{"count": n, "mean": mu0 [12], "std": sigma0 [12]}``, as if n observations with that mean and
+    std had been seen) and ``cfg.normalize_observations`` on, the normaliser starts from the prior
+    and M starts at ``M0 * sigma0`` (column-wise), so that for mu0 = 0 the first iteration runs exactly
+    the raw ``M0`` policy; the running statistics then move the normaliser from the prior.
     """
     M0 = _check_matrix("M0", M0, np.float32)
     mask = _check_matrix("mask", mask, bool)
     outside = np.argwhere((M0 != 0) & ~mask)
     if outside.size:
         raise ValueError(f"M0 has non-zero entries outside the mask at (row, col) {outside.tolist()}")
+    normalizer = NormalizerState(
+        count=jnp.zeros((), jnp.float32),
+        mean=jnp.zeros((OBS_DIM,), jnp.float32),
+        m2=jnp.zeros((OBS_DIM,), jnp.float32),
+    )
+    if normalizer_prior is not None and cfg.normalize_observations:
+        count = float(normalizer_prior["count"])
+        mean = _check_vector("normalizer_prior mean", normalizer_prior["mean"])
+        std = _check_vector("normalizer_prior std", normalizer_prior["std"])
+        if not count > 0 or (std <= 0).any():
+            raise ValueError("normalizer_prior needs count > 0 and std > 0")
+        normalizer = NormalizerState(count=jnp.float32(count), mean=jnp.asarray(mean),
+                                     m2=jnp.asarray(std**2 * count, jnp.float32))
+        M0 = M0 * std[None, :]
     M = jnp.asarray(M0)
     state = ARSState(
         M=M,
         mask=jnp.asarray(mask),
-        normalizer=NormalizerState(
-            count=jnp.zeros((), jnp.float32),
-            mean=jnp.zeros((OBS_DIM,), jnp.float32),
-            m2=jnp.zeros((OBS_DIM,), jnp.float32),
-        ),
+        normalizer=normalizer,
         opt_state=make_optimizer(cfg).init(M),
         key=jnp.asarray(key, dtype=jnp.uint32),
         iteration=jnp.zeros((), jnp.int32),

@@ -203,9 +203,8 @@ def make_rollout_fn(env: Env, offset):
 
 
 # Typical spread of each observation while walking (rad, rad/s, m/s): the prior of the ARS running
-# normaliser. The hand-tuned start M0 (raw units) enters ARS as M0 * OBS_SCALE_PRIOR, so that with the
-# prior mean 0 and std OBS_SCALE_PRIOR the first iteration runs exactly the hand-tuned policy; the
-# prior's weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
+# normaliser (ars.init), with which the first iteration runs exactly the hand-tuned policy; the prior's
+# weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
 OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.3, 0.1, 0.1, 0.1, 0.1, 0.1, 0.2], np.float32)
 NORMALIZER_PRIOR_COUNT = 5000.0
 
@@ -237,7 +236,7 @@ def make_task(task: str, preset: str = "default"):
     env_cfg = dataclasses.replace(env_cfg, episode_seconds=PRESETS[preset].get("episode_seconds", env_cfg.episode_seconds))
     env = Env(task, env=env_cfg)
     offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed)
-    M0 = policy.hand_tuned(task, env.ctrl) * OBS_SCALE_PRIOR[None, :]
+    M0 = policy.hand_tuned(task, env.ctrl)
     extra_info = {
         "model_sha256": model_sha256(),
         "export_fields": export_fields(env, offset),

@@ -3,9 +3,12 @@
     python -m mjx_digit.evaluate --policy stand --seconds 10 --backend mjx --episodes 8 --json
 
 Policies: `stand` (joint PD hold), `hand-tuned-slope|stair|command` (the gait controller with the
-task's hand-tuned linear policy). Every episode starts from the stand pose with uniform joint noise of
-+-`--noise` rad on the actuated joints. An episode fails when the pelvis drops below `--fall-height`
-above the ground, the torso tilts beyond 45 deg, or the simulator state is not finite.
+task's hand-tuned linear policy) or the path of an exported `.npz` policy. Terrains: `flat`,
+`slope:DEG`, `varying:DEG,DEG,...`, `sine:AMP_M,WAVELENGTH_M`, `stairs:LENGTH_M,HEIGHT_M` (negative
+height descends) or `train:slope|stair|command` (each episode a draw from a training distribution).
+Every episode starts from the stand pose with uniform joint noise of +-`--noise` rad on the actuated
+joints. An episode fails when the pelvis drops below `--fall-height` above the ground under it, the
+torso tilts beyond 45 deg, or the simulator state is not finite.
 """
 
 from __future__ import annotations
@@ -17,9 +20,11 @@ import time
 
 import numpy as np
 
-from mjx_digit import policy, rollout
-from mjx_digit.config import ControlConfig, EnvConfig, StandConfig
-from mjx_digit.model import indices, load_mj_model, put_mjx
+import jax
+
+from mjx_digit import env, export, policy, rollout, terrain
+from mjx_digit.config import ControlConfig, EnvConfig, StandConfig, TerrainConfig
+from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
 
 POLICIES = ("stand",) + tuple(f"hand-tuned-{t}" for t in policy.TASKS)
 BACKENDS = ("mjx", "mujoco")
@@ -28,17 +33,33 @@ MAX_TILT = np.deg2rad(45.0)
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m mjx_digit.evaluate", description=__doc__.split("\n\n")[0])
-    p.add_argument("--policy", default="stand", choices=POLICIES)
-    p.add_argument("--terrain", default="flat", choices=("flat",))
+    p.add_argument("--policy", default="stand", type=_policy, help=f"{', '.join(POLICIES)} or PATH.npz")
+    p.add_argument("--terrain", default="flat", type=_terrain, help="terrain spec (see above)")
     p.add_argument("--seconds", type=_positive, default=10.0)
     p.add_argument("--episodes", type=_positive_int, default=8)
     p.add_argument("--backend", default="mjx", choices=BACKENDS)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise", type=float, default=0.02, help="initial joint noise (rad, uniform +-)")
     p.add_argument("--speed", type=float, default=0.3, help="commanded forward speed v_x^d (m/s)")
+    p.add_argument("--lateral", type=float, default=0.0, help="commanded lateral speed v_y^d (m/s)")
+    p.add_argument("--heading-deg", type=float, default=0.0, help="commanded heading phi^d (deg)")
     p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p
+
+
+def _policy(s: str) -> str:
+    if s in POLICIES or s.endswith(".npz"):
+        return s
+    raise argparse.ArgumentTypeError(f"unknown policy {s!r}: expected one of {', '.join(POLICIES)} or a .npz file")
+
+
+def _terrain(s: str) -> str:
+    try:
+        terrain.from_spec(s, jax.random.PRNGKey(0), 1)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return s
 
 
 def _positive(s: str) -> float:
@@ -55,41 +76,68 @@ def _positive_int(s: str) -> int:
     return v
 
 
+def _command(args, task: str) -> np.ndarray:
+    if task == "command":
+        return np.array([args.speed, args.lateral, np.deg2rad(args.heading_deg)], np.float32)
+    return np.array([EnvConfig().terrain_speed, 0.0, 0.0], np.float32)
+
+
+def load_walker(path: str, args, cfg: ControlConfig) -> rollout.Walker:
+    """An exported policy as the controller's Walker; refuses a policy whose controller constants differ
+    from this controller's (it would not behave as trained)."""
+    pol = export.load_policy(path, expected_model_sha256=model_sha256())
+    expected = env.export_fields(env.Env(pol.task, ctrl=cfg), pol.action_offset)
+    for key, value in expected.items():
+        if not np.allclose(getattr(pol, key), value):
+            raise export.PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
+    return rollout.Walker(M=pol.M, mean=pol.obs_mean, std=pol.obs_std, offset=pol.action_offset, command=_command(args, pol.task))
+
+
 def _setup(args, ix, cfg: ControlConfig):
     """(controller, walker or None, nominal pelvis height) for the chosen policy."""
     if args.policy == "stand":
         return rollout.standing(ix, StandConfig()), None, float(ix.stand_qpos[2])
+    if args.policy.endswith(".npz"):
+        return rollout.walking(cfg), load_walker(args.policy, args, cfg), cfg.nominal_height
     task = args.policy.removeprefix("hand-tuned-")
     walker = rollout.Walker(
         M=policy.hand_tuned(task, cfg),
         mean=np.zeros(policy.OBS_DIM, np.float32),
         std=np.ones(policy.OBS_DIM, np.float32),
         offset=policy.action_offset(task, cfg, EnvConfig().terrain_speed),
-        command=np.array([args.speed if task == "command" else EnvConfig().terrain_speed, 0.0, 0.0], np.float32),
+        command=_command(args, task),
     )
     return rollout.walking(cfg), walker, cfg.nominal_height
 
 
 def run_episodes(args, cfg: ControlConfig = ControlConfig()):
-    """The episodes' logs, (episodes, T, ...) numpy arrays, and the nominal pelvis height."""
+    """The episodes' logs, (episodes, T, ...) numpy arrays with the pelvis height taken above the
+    ground under it, and the nominal pelvis height."""
     ix = indices()
-    m = load_mj_model()
+    tcfg = TerrainConfig()
+    ters = jax.device_get(terrain.from_spec(args.terrain, jax.random.PRNGKey(args.seed), args.episodes, tcfg))
+    flat = args.terrain == "flat"
+    m = load_mj_model("flat" if flat else "hfield", tcfg)
     n_control = int(round(args.seconds / cfg.control_dt))
     controller, walker, nominal = _setup(args, ix, cfg)
     rng = np.random.default_rng(args.seed)
     noise = rng.uniform(-args.noise, args.noise, size=(args.episodes, 2, 6)).astype(np.float32)
     qpos0 = np.stack([rollout.perturbed_stand(ix, n, np) for n in noise])
     if args.backend == "mjx":
-        import jax
-
         fn = rollout.mjx_episode_fn(ix, cfg, controller, n_control, m.opt.timestep)
-        batched = jax.jit(jax.vmap(fn, in_axes=(None, 0, None)))
-        logs = jax.device_get(batched(put_mjx(m), qpos0, walker))
-        logs = rollout.StepLog(*(np.asarray(x) for x in logs))
+        mx = put_mjx(m)
+        mx, axes = (mx, None) if flat else terrain.batch_model(mx, ters, tcfg)
+        batched = jax.jit(jax.vmap(fn, in_axes=(axes, 0, None)))
+        logs = rollout.StepLog(*(np.asarray(x) for x in jax.device_get(batched(mx, qpos0, walker))))
     else:
-        eps = [rollout.mujoco_episode(m, ix, cfg, controller, n_control, q, walker) for q in qpos0]
+        eps = []
+        for e, q in enumerate(qpos0):
+            if not flat:
+                terrain.set_native_hfield(m, terrain.Terrain(ters.family[e], ters.params[e]), tcfg)
+            eps.append(rollout.mujoco_episode(m, ix, cfg, controller, n_control, q, walker))
         logs = rollout.StepLog(*(np.stack([_pad(getattr(e, f), n_control) for e in eps]) for f in rollout.StepLog._fields))
-    return logs, nominal
+    ground = terrain.height(terrain.Terrain(ters.family[:, None], ters.params[:, None, :]), logs.pos[..., 0], logs.pos[..., 1], np)
+    return logs._replace(pos=np.concatenate([logs.pos[..., :2], (logs.pos[..., 2] - ground)[..., None]], axis=-1)), nominal
 
 
 def _pad(x, n):
@@ -123,10 +171,14 @@ def summarise(logs: rollout.StepLog, nominal_height: float, fall_height: float, 
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
     cfg = ControlConfig()
     t0 = time.time()
-    logs, nominal = run_episodes(args, cfg)
+    try:
+        logs, nominal = run_episodes(args, cfg)
+    except export.PolicyFileError as error:
+        parser.error(str(error))
     summary = summarise(logs, nominal, args.fall_height, cfg.control_dt)
     out = {"policy": args.policy, "terrain": args.terrain, "backend": args.backend, "episodes": args.episodes,
            "seconds": args.seconds, "seed": args.seed, "wall_s": round(time.time() - t0, 2), "summary": summary}

@@ -98,6 +98,7 @@ def run_training(
     progress: Progress | None = None,
     run_info: Mapping[str, Any] | None = None,
     devices: Sequence[jax.Device] | None = None,
+    normalizer_prior: Mapping[str, Any] | None = None,
 ) -> ars.ARSState:
     """Run ARS until ``cfg.iterations`` iterations are done and return the final state.
 
@@ -117,7 +118,7 @@ def run_training(
     os.makedirs(run_dir, exist_ok=True)
     config_path = os.path.join(run_dir, "config.json")
     csv_path = os.path.join(run_dir, "metrics.csv")
-    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed), devices)
+    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed), devices, normalizer_prior)
     record = _config_record(cfg, np.asarray(state.M), np.asarray(state.mask), run_info or {})
     if os.path.exists(config_path):
         with open(config_path) as f:
@@ -255,7 +256,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                      indent=2, default=_json_value))
     try:
         state = run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
-                             progress=ProgressBar(cfg.iterations), run_info=run_info)
+                             progress=ProgressBar(cfg.iterations), run_info=run_info,
+                             normalizer_prior=extra_info.get("normalizer_prior"))
     except RunDirError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
