@@ -137,8 +137,10 @@ def mjx_episode_fn(ix: Indices, cfg: ControlConfig, controller: Controller, n_co
     return episode
 
 
-def mujoco_episode(m: mujoco.MjModel, ix: Indices, cfg: ControlConfig, controller: Controller, n_control: int, qpos0, walker) -> StepLog:
-    """The same episode in native MuJoCo (float64, NumPy), through the thin MjData adapter."""
+def mujoco_episode(m: mujoco.MjModel, ix: Indices, cfg: ControlConfig, controller: Controller, n_control: int, qpos0, walker,
+                   on_step: Callable | None = None) -> StepLog:
+    """The same episode in native MuJoCo (float64, NumPy), through the thin MjData adapter.
+    `on_step(data)` is called after every control step (e.g. to render a frame)."""
     n_sub = n_substeps(m.opt.timestep, cfg)
     d = mujoco.MjData(m)
     d.qpos[:] = qpos0
@@ -154,6 +156,8 @@ def mujoco_episode(m: mujoco.MjModel, ix: Indices, cfg: ControlConfig, controlle
             d.ctrl[ix.actuator] = u
             mujoco.mj_step(m, d)
         logs.append(_log(d.qpos.copy(), d.sensordata.copy(), robot, gs, ix, np))
+        if on_step is not None:
+            on_step(d)
         if logs[-1].nan:
             break
     return StepLog(*(np.stack(x) for x in zip(*logs)))
