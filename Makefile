@@ -26,9 +26,12 @@ test: $(STAMP)
 bench-physics: $(STAMP)
 	$(PY) experiments/bench_physics.py $(ARGS)
 
-# The main job: the README's first command runs this recipe.
+# The main job: the README's first command runs this recipe. By default a smoke training of the slope
+# policy (a few minutes on a 2-core CPU) in a new run directory each time, so that it can be re-run;
+# ARGS replaces the default, e.g. `make train ARGS="--task slope --preset default"`.
+TRAIN_DEFAULT = --task slope --preset smoke --run-dir runs/make-train-$(shell date -u +%Y%m%dT%H%M%SZ)
 train: $(STAMP)
-	$(PY) -m mjx_digit.train $(ARGS)
+	$(PY) -m mjx_digit.train $(or $(ARGS),$(TRAIN_DEFAULT))
 
 clean:
 	rm -rf .jax_cache .pytest_cache build *.egg-info
