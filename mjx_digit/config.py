@@ -13,8 +13,8 @@ import dataclasses
 class TerrainConfig:
     """The heightfield grid that carries every terrain family (see terrain.py)."""
 
-    nrow: int = 32  # cells along y
-    ncol: int = 256  # cells along x (walking direction)
+    nrow: int = 3  # cells along y: every family is constant along y, so 3 rows are exact
+    ncol: int = 512  # cells along x (walking direction): 3.1 cm ramps at stair risers
     length_x: float = 16.0  # m, extent along x
     width_y: float = 2.0  # m, extent along y
     x_start: float = -2.0  # m, world x of the field's first column

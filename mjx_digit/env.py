@@ -205,7 +205,7 @@ def make_rollout_fn(env: Env, offset):
 # Typical spread of each observation while walking (rad, rad/s, m/s): the prior of the ARS running
 # normaliser (ars.init), with which the first iteration runs exactly the hand-tuned policy; the prior's
 # weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
-OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.3, 0.1, 0.1, 0.1, 0.1, 0.1, 0.2], np.float32)
+OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.35, 0.08, 0.08, 0.2, 0.25, 0.25, 0.2], np.float32)
 NORMALIZER_PRIOR_COUNT = 5000.0
 
 
@@ -225,7 +225,7 @@ def export_fields(env: Env, offset) -> dict:
     }
 
 
-def make_task(task: str, preset: str = "default"):
+def make_task(task: str, preset: str = "full"):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py)."""
     from mjx_digit.train import PRESETS
 

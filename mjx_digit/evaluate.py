@@ -33,19 +33,25 @@ MAX_TILT = np.deg2rad(45.0)
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m mjx_digit.evaluate", description=__doc__.split("\n\n")[0])
+    add_episode_options(p)
+    p.add_argument("--episodes", type=_positive_int, default=8)
+    p.add_argument("--backend", default="mjx", choices=BACKENDS)
+    p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def add_episode_options(p: argparse.ArgumentParser) -> None:
+    """The options that define an episode (policy, terrain, length, seed, noise, command), shared with
+    `python -m mjx_digit.render`."""
     p.add_argument("--policy", default="stand", type=_policy, help=f"{', '.join(POLICIES)} or PATH.npz")
     p.add_argument("--terrain", default="flat", type=_terrain, help="terrain spec (see above)")
     p.add_argument("--seconds", type=_positive, default=10.0)
-    p.add_argument("--episodes", type=_positive_int, default=8)
-    p.add_argument("--backend", default="mjx", choices=BACKENDS)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise", type=float, default=0.02, help="initial joint noise (rad, uniform +-)")
     p.add_argument("--speed", type=float, default=0.3, help="commanded forward speed v_x^d (m/s)")
     p.add_argument("--lateral", type=float, default=0.0, help="commanded lateral speed v_y^d (m/s)")
     p.add_argument("--heading-deg", type=float, default=0.0, help="commanded heading phi^d (deg)")
-    p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    return p
 
 
 def _policy(s: str) -> str:

@@ -29,7 +29,7 @@ from mjx_digit.config import ARSConfig
 
 TASKS = ("slope", "stair", "command")
 PRESETS: dict[str, dict[str, Any]] = {
-    "default": {},
+    "full": {},  # ARSConfig's defaults: 64 directions x 8 episodes = 1 024 rollouts per iteration
     # A few minutes on 2 CPU cores: what the README's first command runs.
     "smoke": {"iterations": 3, "directions": 4, "top": 2, "episodes_per_direction": 1,
               "episode_seconds": 1.0, "checkpoint_every": 1},
@@ -99,6 +99,7 @@ def run_training(
     run_info: Mapping[str, Any] | None = None,
     devices: Sequence[jax.Device] | None = None,
     normalizer_prior: Mapping[str, Any] | None = None,
+    max_seconds: float | None = None,
 ) -> ars.ARSState:
     """Run ARS until ``cfg.iterations`` iterations are done and return the final state.
 
@@ -109,7 +110,9 @@ def run_training(
     result is bitwise that of an uninterrupted run on the same devices. ``progress(iteration,
     metrics)`` is called after every iteration with the iteration's metrics (floats) plus
     ``iteration_s`` and ``env_steps_per_s`` (batched env steps, ``rollouts * episode_steps``, per
-    second of that iteration, compile included in the first).
+    second of that iteration, compile included in the first). With ``max_seconds``, training stops
+    (checkpointed) after the first iteration that ends past that wall-clock budget; ``--resume`` with the
+    same configuration continues it.
     """
     import orbax.checkpoint as ocp
     from tensorboardX import SummaryWriter
@@ -143,6 +146,7 @@ def run_training(
         new_csv = not os.path.exists(csv_path)
         iteration_fn = ars.make_iteration(cfg, rollout_fn, devices)
         env_steps = cfg.rollouts * cfg.episode_steps
+        started = time.perf_counter()
         with open(csv_path, "a", newline="") as csv_file, \
                 SummaryWriter(os.path.join(run_dir, "tensorboard"), purge_step=start + 1) as tb:
             writer = csv.DictWriter(csv_file, METRIC_COLUMNS)
@@ -158,10 +162,13 @@ def run_training(
                 csv_file.flush()
                 for name, value in metrics.items():
                     tb.add_scalar(f"ars/{name}", value, it)
-                if it % cfg.checkpoint_every == 0 or it == cfg.iterations:
+                out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
+                if it % cfg.checkpoint_every == 0 or it == cfg.iterations or out_of_time:
                     manager.save(it, args=ocp.args.StandardSave(state))
                 if progress is not None:
                     progress(it, metrics)
+                if out_of_time:
+                    break
         manager.wait_until_finished()
     finally:
         manager.close()
@@ -195,10 +202,11 @@ def _parser() -> argparse.ArgumentParser:
         prog="python -m mjx_digit.train",
         description="Train a linear walking policy (5x12 matrix) with ARS V2-t in MJX and export it "
                     "as policy.npz. Options not given come from the preset, then ARSConfig defaults.")
-    parser.add_argument("--task", required=True, choices=TASKS, help="which policy to train")
-    parser.add_argument("--preset", default="default", choices=sorted(PRESETS),
+    parser.add_argument("--task", default="slope", choices=TASKS, help="which policy to train (default slope)")
+    parser.add_argument("--preset", choices=sorted(PRESETS),
                         help="named settings of the trainer and environment (smoke: a few minutes "
-                             "on a CPU)")
+                             "on a CPU; full: the paper's setting for a GPU); default: smoke on a CPU, "
+                             "full on an accelerator")
     parser.add_argument("--iterations", type=int, help="ARS iterations (total, also when resuming)")
     parser.add_argument("--directions", type=int, help="perturbation directions K per iteration")
     parser.add_argument("--top", type=int, help="best directions b used in the update")
@@ -215,6 +223,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--run-dir", help="run directory (default runs/<task>-<preset>-seed<S>)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --run-dir from its newest checkpoint")
+    parser.add_argument("--max-minutes", type=float,
+                        help="wall-clock budget: stop (checkpointed, exported) after the iteration "
+                             "that passes it")
     return parser
 
 
@@ -235,6 +246,8 @@ def _config_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,
 def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
+    if args.preset is None:
+        args.preset = "smoke" if jax.default_backend() == "cpu" else "full"
     from mjx_digit.env import make_task  # the only link to the robot
     from mjx_digit.export import export_policy
 
@@ -257,7 +270,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         state = run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
                              progress=ProgressBar(cfg.iterations), run_info=run_info,
-                             normalizer_prior=extra_info.get("normalizer_prior"))
+                             normalizer_prior=extra_info.get("normalizer_prior"),
+                             max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes)
     except RunDirError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
