@@ -7,7 +7,7 @@ TEST_TIMEOUT ?= 900
 # Extra arguments for the bench and the main job, e.g. `make bench-physics ARGS="--model humanoid 128"`.
 ARGS         ?=
 
-.PHONY: install test bench-physics train clean
+.PHONY: install test bench-physics train video clean
 
 install: $(STAMP)
 
@@ -32,6 +32,24 @@ bench-physics: $(STAMP)
 TRAIN_DEFAULT = --task slope --preset smoke --run-dir runs/make-train-$(shell date -u +%Y%m%dT%H%M%SZ)
 train: $(STAMP)
 	$(PY) -m mjx_digit.train $(or $(ARGS),$(TRAIN_DEFAULT))
+
+# A video of one native MuJoCo episode (README "Videos"); ARGS replaces the default, e.g.
+# `make video ARGS="--policy hand-tuned-stair --terrain stairs:0.4,0.085 --out runs/videos/stairs.mp4"`.
+# Installs the `video` extra if imageio is missing and, for the default MUJOCO_GL=osmesa, libosmesa6 with
+# apt-get if OSMesa is missing and we are root.
+VIDEO_DEFAULT = --policy hand-tuned-slope --terrain flat --seconds 10 --out runs/videos/walk.mp4 --snapshot runs/videos/walk.png
+video: $(STAMP)
+	@$(PY) -c 'import imageio, imageio_ffmpeg' 2>/dev/null || $(PY) -m pip install -q -e '.[video]'
+	@if [ "$${MUJOCO_GL:-osmesa}" = osmesa ] && \
+	    ! $(PY) -c 'import ctypes.util, sys; sys.exit(ctypes.util.find_library("OSMesa") is None)'; then \
+	  if [ "$$(id -u)" -eq 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libosmesa6; \
+	  else \
+	    echo "make video: OSMesa is missing: run 'apt-get install -y libosmesa6' as root, or set MUJOCO_GL=egl on a GPU machine" >&2; \
+	    exit 1; \
+	  fi; \
+	fi
+	$(PY) -m mjx_digit.render $(or $(ARGS),$(VIDEO_DEFAULT))
 
 clean:
 	rm -rf .jax_cache .pytest_cache build *.egg-info

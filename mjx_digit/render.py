@@ -43,7 +43,7 @@ EXIT_NO_RENDERER = 3
 # walking direction; 135 looks back at the robot from its front-right) and elevation (deg, below horizon).
 CAMERA_DISTANCE = 3.2
 CAMERA_AZIMUTH = 135.0
-CAMERA_ELEVATION = -18.0
+CAMERA_ELEVATION = -25.0
 
 
 class RendererUnavailable(RuntimeError):
@@ -132,7 +132,7 @@ def _writer(path: pathlib.Path, fps: int):
     return _Mp4Writer(path, fps) if path.suffix.lower() == ".mp4" else _GifWriter(path, fps)
 
 
-def _camera(m: mujoco.MjModel, ix) -> mujoco.MjvCamera:
+def _camera(ix) -> mujoco.MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     cam.trackbodyid = ix.torso_body  # the floating base; its subtree is the whole robot
@@ -156,10 +156,15 @@ def render_episode(args, cfg: ControlConfig = ControlConfig()) -> dict:
     qpos0 = rollout.perturbed_stand(ix, noise[0], np)
     renderer = _gl_renderer(m, args.width, args.height)
     try:
-        cam = _camera(m, ix)
+        cam = _camera(ix)
 
         def frame(d) -> np.ndarray:
             renderer.update_scene(d, cam)
+            # The model's lights are fixed in the world and their shadow map covers only a few metres
+            # around them: move them along with the robot so it keeps its shadow (the headlight is the camera's).
+            for light in renderer.scene.lights[:renderer.scene.nlight]:
+                if not light.headlight:
+                    light.pos[:2] += d.subtree_com[ix.torso_body, :2]
             return renderer.render()
 
         writer = _writer(args.out, args.fps) if args.out is not None else None
