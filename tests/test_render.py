@@ -30,8 +30,9 @@ def gl():
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
     if done.returncode != 0:
         backend = os.environ.get("MUJOCO_GL", "osmesa (the default)")
+        last_line = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
         pytest.skip(f"no OpenGL context with MUJOCO_GL={backend} (without a screen: apt-get install -y "
-                    f"libosmesa6): {(done.stderr.strip().splitlines() or [""])[-1]}")
+                    f"libosmesa6): {last_line}")
 
 
 def _check_frames(frames: list[np.ndarray], n: int) -> None:
