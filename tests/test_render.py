@@ -57,6 +57,9 @@ def test_gif_and_snapshot(gl, tmp_path):
     assert snapshot.shape == (120, 160, 3) and snapshot.std() > MIN_PIXEL_STD
 
 
+# Reading the MP4 back starts ffmpeg from this (JAX-initialised) process by fork + exec in one call, to
+# which JAX's os.fork warning (Python code run in a forked child) does not apply.
+@pytest.mark.filterwarnings(r"ignore:os\.fork\(\) was called:RuntimeWarning")
 def test_mp4(gl, tmp_path):
     import imageio.v2 as imageio
 
