@@ -119,6 +119,9 @@ class ControlConfig:
     contact_off: float = 50.0
     # Support-plane estimate: first-order filter on the stance foot's roll/pitch, latched once per step
     plane_filter_tau: float = 0.05
+    # a = offset + action_scale * (M s): the policy's unit of action is 0.25 m (or rad), so that ARS's
+    # exploration noise of 0.04 (the paper's) moves a foot by about 1 cm per std of an observation.
+    action_scale: tuple = (0.25, 0.25, 0.25, 0.25, 0.25)
     # Action limits (left-equivalent): step length, ellipse yaw, x', y', z'. y' >= -0.06 keeps the swing
     # foot's inner edge off the midline, which is why the model needs no foot-foot contact pair.
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)

@@ -206,14 +206,14 @@ def make_rollout_fn(env: Env, offset):
 # normaliser (ars.init), with which the first iteration runs exactly the hand-tuned policy; the prior's
 # weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
 OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.35, 0.08, 0.08, 0.2, 0.25, 0.25, 0.2], np.float32)
-NORMALIZER_PRIOR_COUNT = 5000.0
+NORMALIZER_PRIOR_COUNT = 2.0e6  # about two iterations of the full preset
 
 
 def export_fields(env: Env, offset) -> dict:
     """The controller constants an exported policy carries (see README, "Exported policy")."""
     c = env.ctrl
     return {
-        "action_scale": np.ones(policy.ACTION_DIM, np.float32),
+        "action_scale": np.asarray(c.action_scale, np.float32),
         "action_offset": np.asarray(offset, np.float32),
         "gait_frequency": np.float32(c.step_frequency),
         "swing_height": np.float32(c.swing_height),
@@ -225,15 +225,20 @@ def export_fields(env: Env, offset) -> dict:
     }
 
 
-def make_task(task: str, preset: str = "full"):
-    """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py)."""
+def make_task(task: str, preset: str = "full", episode_seconds: float | None = None):
+    """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
+    episode_seconds: None takes the preset's, else EnvConfig's."""
     from mjx_digit.train import PRESETS
 
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
     env_cfg = EnvConfig()
-    env_cfg = dataclasses.replace(env_cfg, episode_seconds=PRESETS[preset].get("episode_seconds", env_cfg.episode_seconds))
+    if episode_seconds is None:
+        episode_seconds = PRESETS[preset].get("episode_seconds", env_cfg.episode_seconds)
+    if not episode_seconds > 0:
+        raise ValueError(f"episode_seconds must be > 0, got {episode_seconds}")
+    env_cfg = dataclasses.replace(env_cfg, episode_seconds=episode_seconds)
     env = Env(task, env=env_cfg)
     offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed)
     M0 = policy.hand_tuned(task, env.ctrl)

@@ -3,8 +3,8 @@
 Observation (12, in this order): s = {psi, theta, e_phi, psi_dot, theta_dot, phi_dot, gamma, alpha,
 e_vx, e_vy, e_vz, v_x^d}. Action (5): a = {l, varphi, x', y', z'} (step length, ellipse yaw, shifts).
 The observation is mirrored for a right-leg swing (lateral quantities change sign) and the action is
-left-equivalent, so one matrix serves both legs. a = offset + M (s - mean) / std, clipped to the
-action limits of ControlConfig.
+left-equivalent, so one matrix serves both legs. a = offset + scale * (M (s - mean) / std), clipped to
+the action limits of ControlConfig.
 """
 
 from __future__ import annotations
@@ -79,14 +79,15 @@ _HAND = {
 }
 
 def hand_tuned(task: str, cfg: ControlConfig) -> np.ndarray:
-    """Hand-tuned initial matrix M0 (5, 12) for the task; zero outside the mask."""
+    """Hand-tuned initial matrix M0 (5, 12) for the task, in the policy's units (physical gains divided
+    by ControlConfig.action_scale); zero outside the mask."""
     m = np.zeros((ACTION_DIM, OBS_DIM), dtype=np.float32)
     for key, v in _HAND.items():
         a, o = key.split("/")
         m[_A[a], _O[o]] = v
     if check_task(task) == "command":
         m[_A["step_length"], _O["v_x_d"]] = 1.0 / cfg.step_frequency
-    return m * mask(task)
+    return m * mask(task) / np.asarray(cfg.action_scale, np.float32)[:, None]
 
 
 def action_offset(task: str, cfg: ControlConfig, terrain_speed: float) -> np.ndarray:
@@ -97,6 +98,6 @@ def action_offset(task: str, cfg: ControlConfig, terrain_speed: float) -> np.nda
 
 
 def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
-    """pi(s) = M s on the normalised, mirrored observation, plus the fixed offset, clipped."""
-    a = offset + M @ ((obs - mean) / std)
+    """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped."""
+    a = offset + xp.asarray(cfg.action_scale) * (M @ ((obs - mean) / std))
     return xp.clip(a, xp.asarray(cfg.action_low), xp.asarray(cfg.action_high))

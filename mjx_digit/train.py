@@ -223,6 +223,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--run-dir", help="run directory (default runs/<task>-<preset>-seed<S>)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --run-dir from its newest checkpoint")
+    parser.add_argument("--episode-seconds", type=float,
+                        help="simulated seconds per episode (default: the preset's, else 7.5)")
     parser.add_argument("--max-minutes", type=float,
                         help="wall-clock budget: stop (checkpointed, exported) after the iteration "
                              "that passes it")
@@ -252,7 +254,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mjx_digit.export import export_policy
 
     try:
-        rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset)
+        rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds)
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     missing = [key for key in EXPORT_KEYS if key not in extra_info]

@@ -380,7 +380,7 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
               "pd_kd": np.ones(12), "ankle_offsets": np.zeros(2), "torso_gains": np.ones(4)}
     calls = []
 
-    def make_task(task, preset):
+    def make_task(task, preset, episode_seconds=None):
         calls.append((task, preset))
         return toy_rollout, M0, MASK, {"model_sha256": "0" * 64, "export_fields": extras,
                                        "episode_seconds": TOY_STEPS, "step_seconds": 1.0,
