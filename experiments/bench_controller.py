@@ -38,8 +38,7 @@ def bench(task: str, batch: int, seconds: float) -> dict:
     env = envlib.Env(task, env=EnvConfig(episode_seconds=seconds))
     ix = indices()
     mx = put_mjx(env.mj_model())
-    n_sub = rollout.n_substeps(float(mx.opt.timestep), env.ctrl)
-    sim_steps = env.n_control * n_sub
+    sim_steps = env.n_control * env.n_sub
     ters = terrain.sample(jax.random.PRNGKey(0), envlib.TASK_TERRAIN[task], batch, env.terrain_cfg)
     mxb, axes = (mx, None) if env.ground == "flat" else terrain.batch_model(mx, ters, env.terrain_cfg)
     keys = jax.random.split(jax.random.PRNGKey(1), batch)

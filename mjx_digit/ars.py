@@ -159,8 +159,9 @@ def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = N
     Warm start under normalisation: ``M0`` is in raw observation units. With ``normalizer_prior``
     (``{"count": n, "mean": mu0 [12], "std": sigma0 [12]}``, as if n observations with that mean and
     std had been seen) and ``cfg.normalize_observations`` on, the normaliser starts from the prior
-    and M starts at ``M0 * sigma0`` (column-wise), so that for mu0 = 0 the first iteration runs exactly
-    the raw ``M0`` policy; the running statistics then move the normaliser from the prior.
+    and M starts at ``M0 * sigma0`` (column-wise), so that the first iteration runs the raw ``M0``
+    policy up to the constant ``M0 @ mu0``, which the caller folds into its action offset; the running
+    statistics then move the normaliser from the prior.
     """
     M0 = _check_matrix("M0", M0, np.float32)
     mask = _check_matrix("mask", mask, bool)

@@ -149,6 +149,10 @@ class EnvConfig:
     w_height: float = 800.0  # m^-2, on the pelvis height error above the terrain
     w_velocity: float = 30.0  # (m/s)^-2, command reward, on the heading-velocity error
     progress_weight: float = 1000.0  # W per metre along the heading direction
+    # Our addition to r_tp: the progress term counts speed only up to this cap (m/s), so that running
+    # fast and falling early cannot out-earn walking the whole episode (seen on the GPU: a slope run
+    # with an uncapped term sped up to ~0.9 m/s and its survival fell from 63 % to 7 % in 17 iterations).
+    progress_cap_speed: float = 0.4
     # Termination: a fall (pelvis too low above the terrain, torso tilted) or a non-finite state
     fall_height: float = 0.6  # m
     max_tilt: float = 0.6  # rad

@@ -17,6 +17,7 @@ batch goes on) or after EnvConfig.episode_seconds of simulated time.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import NamedTuple
 
@@ -61,8 +62,18 @@ class Env:
     def n_control(self) -> int:
         return int(round(self.env.episode_seconds / self.ctrl.control_dt))
 
+    @property
+    def n_sub(self) -> int:
+        """Simulation steps per control step (from the model's timestep, a static number)."""
+        return rollout.n_substeps(_timestep(self.ground), self.ctrl)
+
     def mj_model(self):
         return load_mj_model(self.ground, self.terrain_cfg)
+
+
+@functools.cache
+def _timestep(ground: str) -> float:
+    return float(load_mj_model(ground).opt.timestep)
 
 
 def _terrain_height(env: Env, ter: terrain.Terrain, pos):
@@ -105,7 +116,8 @@ def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
     if env.task == "command":
         e_v = jnp.linalg.norm(command[0:2] - vel[0:2])  # velocity in the heading frame vs (v_x^d, v_y^d)
         return r + jnp.exp(-c.w_velocity * e_v**2)
-    return r + c.progress_weight * jnp.dot(d_pos[0:2], heading)
+    progress = jnp.minimum(jnp.dot(d_pos[0:2], heading), c.progress_cap_speed * env.ctrl.control_dt)
+    return r + c.progress_weight * progress
 
 
 def reset(env: Env, mx, key, ter: terrain.Terrain) -> EnvState:
@@ -125,9 +137,8 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     """One control step: the action drives the gait controller for n_sub simulation steps; then the
     next observation, reward and termination. A finished episode stays finished (reward 0)."""
     ix = indices()
-    n_sub = rollout.n_substeps(float(mx.opt.timestep), env.ctrl)
     gs, jc = gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
-    d = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, n_sub)
+    d = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub)
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
     robot = state.from_mjx(ix, d)
     key, k_cmd = jax.random.split(s.key)
@@ -202,10 +213,21 @@ def make_rollout_fn(env: Env, offset):
     return rollout_fn
 
 
-# Typical spread of each observation while walking (rad, rad/s, m/s): the prior of the ARS running
-# normaliser (ars.init), with which the first iteration runs exactly the hand-tuned policy; the prior's
-# weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
+# Prior of the ARS running normaliser (ars.init): the typical spread of each observation while walking
+# (rad, rad/s, m/s), and its mean where it is far from 0 (v_x^d: the terrain tasks' constant target; the
+# command task's uniform draw in command_vx_range). make_task shifts the action offset by M0 @ mean, so
+# the first iteration runs exactly the hand-tuned policy whatever the prior mean; the prior's weight
+# (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it. Without a mean, the
+# normaliser's centring of v_x^d removed the command policy's l = v_x^d / f feed-forward once the
+# running mean took over (seen on the GPU: survival 66 % -> 1 % in 8 iterations).
 OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.35, 0.08, 0.08, 0.2, 0.25, 0.25, 0.2], np.float32)
+
+
+def obs_mean_prior(task: str, env_cfg: EnvConfig) -> np.ndarray:
+    mean = np.zeros(policy.OBS_DIM, np.float32)
+    v = np.mean(env_cfg.command_vx_range) if task == "command" else env_cfg.terrain_speed
+    mean[policy.OBS_NAMES.index("v_x_d")] = v
+    return mean
 NORMALIZER_PRIOR_COUNT = 2.0e6  # about two iterations of the full preset
 
 
@@ -240,14 +262,16 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
         raise ValueError(f"episode_seconds must be > 0, got {episode_seconds}")
     env_cfg = dataclasses.replace(env_cfg, episode_seconds=episode_seconds)
     env = Env(task, env=env_cfg)
-    offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed)
     M0 = policy.hand_tuned(task, env.ctrl)
+    mean0 = obs_mean_prior(task, env_cfg)
+    # a = offset + scale M0 (s - mean0) + scale M0 mean0: the hand-tuned policy, exactly, at the start
+    offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed) + np.asarray(env.ctrl.action_scale) * (M0 @ mean0)
     extra_info = {
         "model_sha256": model_sha256(),
         "export_fields": export_fields(env, offset),
         "episode_seconds": env_cfg.episode_seconds,
         "step_seconds": env.ctrl.control_dt,
-        "normalizer_prior": {"count": NORMALIZER_PRIOR_COUNT, "mean": np.zeros_like(OBS_SCALE_PRIOR), "std": OBS_SCALE_PRIOR},
+        "normalizer_prior": {"count": NORMALIZER_PRIOR_COUNT, "mean": mean0, "std": OBS_SCALE_PRIOR},
         "config": {"control": env.ctrl, "env": env_cfg, "terrain": env.terrain_cfg, "ground": env.ground},
     }
     return make_rollout_fn(env, offset), M0, policy.mask(task), extra_info
