@@ -3,7 +3,6 @@ resolutions vs plane + stair boxes. CPU, batch B, timestep 0.004, iterations 4 /
 import sys, time, json, dataclasses
 import jax, jax.numpy as jnp, numpy as np, mujoco
 from mujoco import mjx
-sys.path.insert(0, "/work/main")
 from mjx_digit import terrain as T
 from mjx_digit.config import TerrainConfig
 
