@@ -1,0 +1,62 @@
+"""The trainer on the real environment: `python -m mjx_digit.train` runs, exports a policy that loads
+without JAX and that `evaluate` runs; the hand-tuned start is what the first iteration executes."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mjx_digit import env as envlib
+from mjx_digit import export, policy
+from mjx_digit.config import EnvConfig
+from mjx_digit.model import model_sha256
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("train") / "run"
+    cmd = [sys.executable, "-m", "mjx_digit.train", "--task", "command", "--preset", "smoke", "--iterations", "2",
+           "--episode-seconds", "0.24", "--run-dir", str(run_dir)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return run_dir, r.stdout
+
+
+@pytest.mark.timeout(1600)
+def test_train_cli_runs_and_exports(trained):
+    run_dir, out = trained
+    assert "it 2/2" in out
+    rows = (run_dir / "metrics.csv").read_text().strip().splitlines()
+    assert len(rows) == 3 and rows[0].startswith("iteration,")
+    pol = export.load_policy(str(run_dir / "policy.npz"), expected_model_sha256=model_sha256())
+    assert pol.task == "command"
+    assert not np.any(pol.M[~pol.mask])
+    saved = json.loads(pol.config)
+    assert saved["run"]["task"] == "command"
+
+
+@pytest.mark.timeout(600)
+def test_exported_policy_runs_in_evaluate(trained):
+    run_dir, _ = trained
+    r = subprocess.run([sys.executable, "-m", "mjx_digit.evaluate", "--policy", str(run_dir / "policy.npz"), "--seconds", "1",
+                        "--episodes", "1", "--backend", "mujoco", "--json"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1])["summary"]["steps_mean"] > 0
+
+
+def test_warm_start_is_the_hand_tuned_policy():
+    """Under the normaliser prior, M0 * std0 on (s - mean0) plus the shifted offset gives exactly the
+    hand-tuned action, for any observation."""
+    for task in policy.TASKS:
+        _, M0, mask, info = envlib.make_task(task, "smoke")
+        prior = info["normalizer_prior"]
+        Mn = M0 * prior["std"][None, :]
+        offset = info["export_fields"]["action_offset"]
+        cfg = envlib.Env(task).ctrl
+        s = np.random.default_rng(0).normal(size=(20, policy.OBS_DIM)).astype(np.float32) * 0.1
+        for obs in s:
+            ours = policy.act(Mn, obs, prior["mean"], prior["std"], offset, cfg, np)
+            hand = policy.act(M0, obs, np.zeros(12), np.ones(12), policy.action_offset(task, cfg, EnvConfig().terrain_speed), cfg, np)
+            np.testing.assert_allclose(ours, hand, atol=1e-5)
