@@ -137,13 +137,13 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     """One control step: the action drives the gait controller for n_sub simulation steps; then the
     next observation, reward and termination. A finished episode stays finished (reward 0)."""
     ix = indices()
-    gs, jc = gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
+    jc = gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
     d = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub)
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
     robot = state.from_mjx(ix, d)
     key, k_cmd = jax.random.split(s.key)
     command = _next_command(env, s.command, s.t + 1, k_cmd)
-    gs, obs = gait.observe(gs, robot, command, env.ctrl, jnp)
+    gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
     pos = d.qpos[0:3]
     height = pos[2] - _terrain_height(env, s.terrain, pos)
     fell = (height < env.env.fall_height) | (jnp.abs(robot.rpy[0]) > env.env.max_tilt) | (jnp.abs(robot.rpy[1]) > env.env.max_tilt)

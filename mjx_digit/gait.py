@@ -18,6 +18,7 @@ from mjx_digit.config import ControlConfig, StandConfig
 from mjx_digit.model import SIDE_SIGN, Indices
 from mjx_digit.state import RobotState
 
+
 class GaitState(NamedTuple):
     tau: object  # () phase in [0, 1) of the current step
     swing: object  # () int32: 0 left leg swings, 1 right leg swings
@@ -26,8 +27,6 @@ class GaitState(NamedTuple):
     plane_acc: object  # (2,) running estimate from the current stance foot
     start: object  # (3,) lift-off point of the swing toe (left-equivalent)
     vel: object  # (3,) filtered torso velocity in the heading frame
-    action: object  # (5,) last action
-    steps: object  # () int32, completed steps
 
 
 class JointCommand(NamedTuple):
@@ -62,8 +61,6 @@ def init_gait(robot: RobotState, xp) -> GaitState:
         plane_acc=xp.zeros(2),
         start=robot.toe[0],
         vel=robot.vel,
-        action=xp.zeros(policy.ACTION_DIM),
-        steps=xp.asarray(0, dtype=xp.int32),
     )
 
 
@@ -111,8 +108,6 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
         plane_acc=xp.where(reset, _pick(robot.foot_rp, gs.swing), plane_acc),
         start=xp.where(reset, start_new, gs.start),
         vel=vel,
-        action=gs.action,
-        steps=gs.steps + reset.astype(xp.int32),
     )
 
 
@@ -143,8 +138,7 @@ def observe(gs: GaitState, robot: RobotState, command, cfg: ControlConfig, xp):
 
 def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, xp):
     """The joint-level command for an action (left-equivalent): swing leg on the trajectory through IK
-    with ankle regulation; stance leg holding its length, torso regulation on its hip.
-    Returns (gait state with the action recorded, JointCommand)."""
+    with ankle regulation; stance leg holding its length, torso regulation on its hip."""
     side = _side(gs.swing, xp)  # S_f of the paper is -side
     psi_m = robot.rpy[0] * side  # mirrored roll and support-plane roll
     gamma_m = gs.plane[0] * side
@@ -171,7 +165,7 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     kd = xp.where(is_swing, xp.asarray(cfg.swing_kd), xp.asarray(cfg.stance_kd))
     q_target = xp.where(is_swing, swing_q[None, :], stance_q[None, :])
     jc = JointCommand(q_target=q_target, kp=kp, kd=kd, stance=(~is_swing[:, 0]).astype(q_target.dtype))
-    return gs._replace(action=action), jc
+    return jc
 
 
 def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset, cfg: ControlConfig, xp):
@@ -179,8 +173,7 @@ def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset
     mirrored observation)."""
     gs, obs = observe(gs, robot, command, cfg, xp)
     action = policy.act(M, obs, mean, std, offset, cfg, xp)
-    gs, jc = joint_command(gs, robot, action, cfg, xp)
-    return gs, jc, obs
+    return gs, joint_command(gs, robot, action, cfg, xp), obs
 
 
 def stand_command(ix: Indices, cfg: StandConfig) -> JointCommand:
