@@ -53,6 +53,9 @@ class Env:
     env: EnvConfig = EnvConfig()
     terrain_cfg: TerrainConfig = TerrainConfig()
 
+    def __post_init__(self):
+        policy.check_task(self.task)
+
     @property
     def ground(self) -> str:
         """The command task trains on flat ground: a plane, which collides cheaper than a heightfield."""
@@ -105,7 +108,7 @@ def _next_command(env: Env, command, t, key):
 def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
     """r_tp (terrain tasks) or r_ccp (command task) of Section IV-A, for one control step."""
     c = env.env
-    e_phi = jnp.arctan2(jnp.sin(command[2] - robot.rpy[2]), jnp.cos(command[2] - robot.rpy[2]))
+    e_phi = gait.heading_error(command, robot.rpy[2], jnp)
     r = (
         jnp.exp(-c.w_roll * robot.rpy[0] ** 2)
         + jnp.exp(-c.w_pitch * robot.rpy[1] ** 2)

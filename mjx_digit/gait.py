@@ -64,14 +64,18 @@ def init_gait(robot: RobotState, xp) -> GaitState:
     )
 
 
+def heading_error(command, yaw, xp):
+    """e_phi = phi^d - phi, wrapped to (-pi, pi]."""
+    return xp.arctan2(xp.sin(command[2] - yaw), xp.cos(command[2] - yaw))
+
+
 def observation(robot: RobotState, gs: GaitState, command, xp):
     """The 12-dim state s_t of Section III-B (unmirrored). command = (v_x^d, v_y^d, phi^d)."""
-    e_phi = xp.arctan2(xp.sin(command[2] - robot.rpy[2]), xp.cos(command[2] - robot.rpy[2]))
     return xp.stack(
         [
             robot.rpy[0],
             robot.rpy[1],
-            e_phi,
+            heading_error(command, robot.rpy[2], xp),
             robot.gyro[0],
             robot.gyro[1],
             robot.gyro[2],
