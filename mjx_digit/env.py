@@ -155,9 +155,9 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     done = s.done | fell | nan | (s.t + 1 >= env.n_control)
     r = jnp.where(alive & ~nan, r, 0.0)
     # keep finite numbers in the carried state: a NaN episode is frozen at its last finite state
-    d = jax.tree_util.tree_map(lambda new, old: jnp.where(nan, old, new), d, s.data)
-    robot = jax.tree_util.tree_map(lambda new, old: jnp.where(nan, old, new), robot, s.robot)
-    obs = jnp.where(nan, s.obs, obs)
+    d, robot, gs, obs = jax.tree_util.tree_map(
+        lambda new, old: jnp.where(nan, old, new), (d, robot, gs, obs), (s.data, s.robot, s.gait, s.obs)
+    )
     return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive))
 
 

@@ -364,11 +364,6 @@ def test_nan_episode_is_frozen_at_its_last_finite_state(stepper, blown_up):
 
 
 @pytest.mark.timeout(900)
-@pytest.mark.xfail(
-    strict=True,
-    reason="env.step freezes data, robot and obs of a NaN member (env.py lines 154-157) but not the gait "
-    "state: EnvState.gait.vel (the filtered torso velocity) carries NaN",
-)
 def test_nan_episode_carries_a_finite_gait_state(blown_up):
     for s in blown_up:
         assert _finite(_member(s, 1).gait), "non-finite gait state carried"
