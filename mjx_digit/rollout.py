@@ -155,7 +155,9 @@ def mujoco_episode(m: mujoco.MjModel, ix: Indices, cfg: ControlConfig, controlle
             u = gait.joint_torques(jc, d.qpos[ix.act_qpos], d.qvel[ix.act_qvel], d.qpos[3:7], d.qvel[3:6], ix.ctrl_limit, cfg, np)
             d.ctrl[ix.actuator] = u
             mujoco.mj_step(m, d)
-        logs.append(_log(d.qpos.copy(), d.sensordata.copy(), robot, gs, ix, np))
+        log = _log(d.qpos.copy(), d.sensordata.copy(), robot, gs, ix, np)
+        # native MuJoCo resets the state itself when the acceleration blows up: count that as NaN too
+        logs.append(log._replace(nan=log.nan | (d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)))
         if on_step is not None:
             on_step(d)
         if logs[-1].nan:
