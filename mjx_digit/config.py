@@ -156,3 +156,6 @@ class EnvConfig:
     # Termination: a fall (pelvis too low above the terrain, torso tilted) or a non-finite state
     fall_height: float = 0.6  # m
     max_tilt: float = 0.6  # rad
+    # Our addition: the episode also ends once the pelvis is this far behind the start along the commanded
+    # heading (seen on the GPU: pi_stair learned to walk backwards, away from the stairs, 1.83 m in 7.5 s).
+    max_backward: float = 0.5  # m

@@ -8,8 +8,9 @@ drawing new terrains never recompiles. Rewards (Section IV-A), for terrain tasks
 
 and for the command task the progress term replaced by G_w5(e_v)                 (r_ccp)
 
-with G_w(x) = exp(-w x^2). An episode ends on a fall, on a non-finite simulator state (flagged; the
-batch goes on) or after EnvConfig.episode_seconds of simulated time.
+with G_w(x) = exp(-w x^2). An episode ends on a fall, on walking back more than EnvConfig.max_backward
+behind the start, on a non-finite simulator state (flagged; the batch goes on) or after
+EnvConfig.episode_seconds of simulated time.
 
 `make_task(task, preset)` packages this as the rollout function the ARS trainer needs.
 """
@@ -105,6 +106,11 @@ def _next_command(env: Env, command, t, key):
     return jnp.where((t > 0) & (t % period == 0), new, command)
 
 
+def _heading(command):
+    """Unit vector of the commanded heading phi^d in the ground plane."""
+    return jnp.array([jnp.cos(command[2]), jnp.sin(command[2])])
+
+
 def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
     """r_tp (terrain tasks) or r_ccp (command task) of Section IV-A, for one control step."""
     c = env.env
@@ -115,11 +121,10 @@ def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
         + jnp.exp(-c.w_yaw * e_phi**2)
         + jnp.exp(-c.w_height * height_err**2)
     )
-    heading = jnp.array([jnp.cos(command[2]), jnp.sin(command[2])])
     if env.task == "command":
         e_v = jnp.linalg.norm(command[0:2] - vel[0:2])  # velocity in the heading frame vs (v_x^d, v_y^d)
         return r + jnp.exp(-c.w_velocity * e_v**2)
-    progress = jnp.minimum(jnp.dot(d_pos[0:2], heading), c.progress_cap_speed * env.ctrl.control_dt)
+    progress = jnp.minimum(jnp.dot(d_pos[0:2], _heading(command)), c.progress_cap_speed * env.ctrl.control_dt)
     return r + c.progress_weight * progress
 
 
@@ -150,6 +155,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     pos = d.qpos[0:3]
     height = pos[2] - _terrain_height(env, s.terrain, pos)
     fell = (height < env.env.fall_height) | (jnp.abs(robot.rpy[0]) > env.env.max_tilt) | (jnp.abs(robot.rpy[1]) > env.env.max_tilt)
+    fell = fell | (jnp.dot(pos[0:2], _heading(command)) < -env.env.max_backward)  # episodes start at the origin
     r = reward(env, robot, command, pos - s.data.qpos[0:3], height - env.ctrl.nominal_height, gs.vel)
     alive = ~s.done
     done = s.done | fell | nan | (s.t + 1 >= env.n_control)

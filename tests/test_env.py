@@ -377,12 +377,13 @@ def _tilted(qpos, angle, axis):
 
 
 @pytest.mark.timeout(900)
-@pytest.mark.parametrize("how", ["low", "roll", "pitch"])
+@pytest.mark.parametrize("how", ["low", "roll", "pitch", "backward"])
 def test_fall_ends_the_episode(stepper, how):
     s0, step = stepper
     q = s0.data.qpos[0]
     tilt = TERM_ENV.env.max_tilt + 0.2
-    bad = {"low": q.at[2].set(0.3), "roll": _tilted(q, tilt, "x"), "pitch": _tilted(q, tilt, "y")}[how]
+    back = q.at[0].set(-TERM_ENV.env.max_backward - 0.1)
+    bad = {"low": q.at[2].set(0.3), "roll": _tilted(q, tilt, "x"), "pitch": _tilted(q, tilt, "y"), "backward": back}[how]
     s1 = step(_set_qpos(s0, 0, bad))
     np.testing.assert_array_equal(s1.done, [True, False])
     np.testing.assert_array_equal(s1.nan, [False, False])
