@@ -35,20 +35,19 @@ _STABILISATION = [
     ("y_shift", "e_vy", "transverse: y' corrects the lateral-velocity error"),
     ("z_shift", "e_vz", "sagittal: z' damps the torso's vertical oscillation"),
 ]
-_SLOPE = [
-    ("step_length", "e_vx", "slope: l converges to a nominal step through e_vx (no velocity target)"),
+# Slope and command policies: x' and z' follow the support plane (the command policy keeps the slope setup)
+_SUPPORT_PLANE = [
     ("x_shift", "gamma", "slope: x' follows the support-plane roll"),
     ("x_shift", "alpha", "slope: x' follows the support-plane pitch"),
     ("z_shift", "gamma", "slope: z' follows the support-plane roll"),
     ("z_shift", "alpha", "slope: z' follows the support-plane pitch"),
 ]
+_SLOPE = [
+    ("step_length", "e_vx", "slope: l converges to a nominal step through e_vx (no velocity target)"),
+] + _SUPPORT_PLANE
 _COMMAND = [
     ("step_length", "v_x_d", "command: l is tied to the commanded heading velocity"),
-    ("x_shift", "gamma", "command: as slope"),
-    ("x_shift", "alpha", "command: as slope"),
-    ("z_shift", "gamma", "command: as slope"),
-    ("z_shift", "alpha", "command: as slope"),
-]
+] + _SUPPORT_PLANE
 _STAIR = [
     ("step_length", "e_vx", "stair: l converges to a nominal step through e_vx"),
     ("z_shift", "e_vx", "stair: a stub on a step jolts v_x; e_vx then raises z'"),
