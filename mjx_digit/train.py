@@ -26,8 +26,7 @@ import numpy as np
 
 from mjx_digit import ars
 from mjx_digit.config import ARSConfig
-
-TASKS = ("slope", "stair", "command")
+from mjx_digit.policy import TASKS
 PRESETS: dict[str, dict[str, Any]] = {
     "full": {},  # ARSConfig's defaults: 64 directions x 8 episodes = 1 024 rollouts per iteration
     # A few minutes on 2 CPU cores: what the README's first command runs.
