@@ -59,9 +59,10 @@ def bench(task: str, batch: int, seconds: float) -> dict:
         run = lambda m, k, t: envlib.episode(env, m, M, zeros, ones, offset, k, t)  # noqa: E731
         return jax.vmap(run, in_axes=(axes, 0, 0))(mxb, keys, ters)
 
+    full = jax.jit(full)
     c_bare, t_bare = _time(jax.jit(bare), mxb, keys)
-    c_full, t_full = _time(jax.jit(full), mxb, keys)
-    stats = jax.jit(full)(mxb, keys)
+    c_full, t_full = _time(full, mxb, keys)
+    stats = full(mxb, keys)
     return {
         "task": task,
         "ground": env.ground,

@@ -128,6 +128,21 @@ class ControlConfig:
     action_high: tuple = (0.40, 0.35, 0.25, 0.15, 0.06)
 
 
+# Per-task departures from ControlConfig. Stair policies (Section III-D): "we explicitly choose a higher
+# foot clearance". Measured natively, hand-tuned pi_stair, 7.5 s, 3 episodes per stair of the training set
+# (0.3/0.05, 0.4/0.085, 0.5/0.1 m): swing height 0.08 m at 2 Hz walked 3/3, 0/3, 0/3 (the swing foot's toe
+# stubs a riser of 8.5 cm or more and the robot topples over it); 0.14 m at 2.5 Hz walked 3/3, 2/3, 1/3;
+# higher swings at 2 Hz lose the flat gait (0.12 m: 0/3 even on 0.3/0.05).
+TASK_CONTROL = {"slope": {}, "command": {}, "stair": {"swing_height": 0.14, "step_frequency": 2.5}}
+
+
+def control_config(task: str) -> ControlConfig:
+    """The gait controller's constants for a task (ControlConfig with the task's TASK_CONTROL)."""
+    if task not in TASK_CONTROL:
+        raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASK_CONTROL)}")
+    return dataclasses.replace(ControlConfig(), **TASK_CONTROL[task])
+
+
 @dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """The training environment of Section IV: episodes, commands, rewards, termination."""

@@ -27,7 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_digit import ars, gait, policy, rollout, state, terrain
-from mjx_digit.config import ControlConfig, EnvConfig, TerrainConfig
+from mjx_digit.config import ControlConfig, EnvConfig, TerrainConfig, control_config
 from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
 
 TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
@@ -50,12 +50,14 @@ class EnvState(NamedTuple):
 @dataclasses.dataclass(frozen=True)
 class Env:
     task: str
-    ctrl: ControlConfig = ControlConfig()
+    ctrl: ControlConfig | None = None  # None: the task's, config.control_config(task)
     env: EnvConfig = EnvConfig()
     terrain_cfg: TerrainConfig = TerrainConfig()
 
     def __post_init__(self):
         policy.check_task(self.task)
+        if self.ctrl is None:
+            object.__setattr__(self, "ctrl", control_config(self.task))
 
     @property
     def ground(self) -> str:

@@ -23,7 +23,7 @@ import numpy as np
 import jax
 
 from mjx_digit import env, export, policy, rollout, terrain
-from mjx_digit.config import ControlConfig, EnvConfig, StandConfig, TerrainConfig
+from mjx_digit.config import ControlConfig, EnvConfig, StandConfig, TerrainConfig, control_config
 from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
 
 POLICIES = ("stand",) + tuple(f"hand-tuned-{t}" for t in policy.TASKS)
@@ -88,24 +88,29 @@ def _command(args, task: str) -> np.ndarray:
     return np.array([EnvConfig().terrain_speed, 0.0, 0.0], np.float32)
 
 
-def load_walker(path: str, args, cfg: ControlConfig) -> rollout.Walker:
-    """An exported policy as the controller's Walker; refuses a policy whose controller constants differ
-    from this controller's (it would not behave as trained)."""
+def load_walker(path: str, args) -> tuple[rollout.Walker, ControlConfig]:
+    """An exported policy as the controller's Walker, with its task's controller constants; refuses a
+    policy whose constants differ from this controller's (it would not behave as trained)."""
     pol = export.load_policy(path, expected_model_sha256=model_sha256())
+    cfg = control_config(pol.task)
     expected = env.export_fields(env.Env(pol.task, ctrl=cfg), pol.action_offset)
     for key, value in expected.items():
         if not np.allclose(getattr(pol, key), value):
             raise export.PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
-    return rollout.Walker(M=pol.M, mean=pol.obs_mean, std=pol.obs_std, offset=pol.action_offset, command=_command(args, pol.task))
+    walker = rollout.Walker(M=pol.M, mean=pol.obs_mean, std=pol.obs_std, offset=pol.action_offset, command=_command(args, pol.task))
+    return walker, cfg
 
 
-def _setup(args, ix, cfg: ControlConfig):
-    """(controller, walker or None, nominal pelvis height) for the chosen policy."""
+def setup(args, ix):
+    """(controller, walker or None, nominal pelvis height, the controller's constants) for the chosen
+    policy; the constants are the policy's task's (config.control_config)."""
     if args.policy == "stand":
-        return rollout.standing(ix, StandConfig()), None, float(ix.stand_qpos[2])
+        return rollout.standing(ix, StandConfig()), None, float(ix.stand_qpos[2]), ControlConfig()
     if args.policy.endswith(".npz"):
-        return rollout.walking(cfg), load_walker(args.policy, args, cfg), cfg.nominal_height
+        walker, cfg = load_walker(args.policy, args)
+        return rollout.walking(cfg), walker, cfg.nominal_height, cfg
     task = args.policy.removeprefix("hand-tuned-")
+    cfg = control_config(task)
     walker = rollout.Walker(
         M=policy.hand_tuned(task, cfg),
         mean=np.zeros(policy.OBS_DIM, np.float32),
@@ -113,19 +118,19 @@ def _setup(args, ix, cfg: ControlConfig):
         offset=policy.action_offset(task, cfg, EnvConfig().terrain_speed),
         command=_command(args, task),
     )
-    return rollout.walking(cfg), walker, cfg.nominal_height
+    return rollout.walking(cfg), walker, cfg.nominal_height, cfg
 
 
-def run_episodes(args, cfg: ControlConfig = ControlConfig()):
+def run_episodes(args):
     """The episodes' logs, (episodes, T, ...) numpy arrays with the pelvis height taken above the
-    ground under it, and the nominal pelvis height."""
+    ground under it, the nominal pelvis height and the controller's constants."""
     ix = indices()
     tcfg = TerrainConfig()
     ters = jax.device_get(terrain.from_spec(args.terrain, jax.random.PRNGKey(args.seed), args.episodes, tcfg))
     flat = args.terrain == "flat"
     m = load_mj_model("flat" if flat else "hfield", tcfg)
+    controller, walker, nominal, cfg = setup(args, ix)
     n_control = int(round(args.seconds / cfg.control_dt))
-    controller, walker, nominal = _setup(args, ix, cfg)
     rng = np.random.default_rng(args.seed)
     noise = rng.uniform(-args.noise, args.noise, size=(args.episodes, 2, 6)).astype(np.float32)
     qpos0 = np.stack([rollout.perturbed_stand(ix, n, np) for n in noise])
@@ -143,7 +148,7 @@ def run_episodes(args, cfg: ControlConfig = ControlConfig()):
             eps.append(rollout.mujoco_episode(m, ix, cfg, controller, n_control, q, walker))
         logs = rollout.StepLog(*(np.stack([_pad(getattr(e, f), n_control) for e in eps]) for f in rollout.StepLog._fields))
     ground = terrain.height(terrain.Terrain(ters.family[:, None], ters.params[:, None, :]), logs.pos[..., 0], logs.pos[..., 1], np)
-    return logs._replace(pos=np.concatenate([logs.pos[..., :2], (logs.pos[..., 2] - ground)[..., None]], axis=-1)), nominal
+    return logs._replace(pos=np.concatenate([logs.pos[..., :2], (logs.pos[..., 2] - ground)[..., None]], axis=-1)), nominal, cfg
 
 
 def _pad(x, n):
@@ -179,10 +184,9 @@ def summarise(logs: rollout.StepLog, nominal_height: float, fall_height: float, 
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    cfg = ControlConfig()
     t0 = time.time()
     try:
-        logs, nominal = run_episodes(args, cfg)
+        logs, nominal, cfg = run_episodes(args)
     except export.PolicyFileError as error:
         parser.error(str(error))
     summary = summarise(logs, nominal, args.fall_height, cfg.control_dt)

@@ -140,7 +140,7 @@ def _camera(ix) -> mujoco.MjvCamera:
     return cam
 
 
-def render_episode(args, cfg: ControlConfig = ControlConfig()) -> dict:
+def render_episode(args) -> dict:
     """Runs the episode, writes `args.out` (a frame every 1/fps s of simulated time) and/or
     `args.snapshot` (the last state); returns the control steps done and the frames written."""
     ix = indices()
@@ -150,7 +150,7 @@ def render_episode(args, cfg: ControlConfig = ControlConfig()) -> dict:
     if not flat:  # before the renderer exists: its GL context uploads the heightfield once
         ters = jax.device_get(terrain.from_spec(args.terrain, jax.random.PRNGKey(args.seed), 1, tcfg))
         terrain.set_native_hfield(m, terrain.Terrain(ters.family[0], ters.params[0]), tcfg)
-    controller, walker, _ = evaluate._setup(args, ix, cfg)  # a bad .npz fails here, before any rendering
+    controller, walker, _, cfg = evaluate.setup(args, ix)  # a bad .npz fails here, before any rendering
     n_control = int(round(args.seconds / cfg.control_dt))
     noise = np.random.default_rng(args.seed).uniform(-args.noise, args.noise, size=(1, 2, 6)).astype(np.float32)
     qpos0 = rollout.perturbed_stand(ix, noise[0], np)

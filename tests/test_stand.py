@@ -17,7 +17,7 @@ ARGS = ["--policy", "stand", "--seconds", "10", "--episodes", "8", "--seed", "3"
 
 def _run(backend):
     args = evaluate._parser().parse_args(ARGS + ["--backend", backend])
-    logs, nominal = evaluate.run_episodes(args, CFG)
+    logs, nominal, _ = evaluate.run_episodes(args)
     return args, logs, nominal
 
 

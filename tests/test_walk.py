@@ -13,8 +13,8 @@ CFG = ControlConfig()
 
 def _run(*argv):
     args = evaluate._parser().parse_args(list(argv))
-    logs, nominal = evaluate.run_episodes(args, CFG)
-    return evaluate.summarise(logs, nominal, args.fall_height, CFG.control_dt), logs
+    logs, nominal, cfg = evaluate.run_episodes(args)
+    return evaluate.summarise(logs, nominal, args.fall_height, cfg.control_dt), logs
 
 
 @pytest.fixture(scope="module")
