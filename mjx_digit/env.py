@@ -89,10 +89,14 @@ def _terrain_height(env: Env, ter: terrain.Terrain, pos):
 
 
 def _initial_command(env: Env, key):
+    """Terrain tasks: the constant small v_x^d. Command task: the robot starts at rest, so its first
+    v_x^d is one bounded change (command_dvx) above the range's lower end, like every later change:
+    a draw over the whole range made the hand-tuned start walk backwards from rest in 7 of 16 MJX
+    episodes (its x' = -0.5 e_vx saturates at the action limit for e_vx near 0.5 m/s)."""
     if env.task != "command":
         return jnp.array([env.env.terrain_speed, 0.0, 0.0])
     lo, hi = env.env.command_vx_range
-    return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=hi), 0.0, 0.0])
+    return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=min(hi, lo + env.env.command_dvx)), 0.0, 0.0])
 
 
 def _next_command(env: Env, command, t, key):
@@ -226,7 +230,7 @@ def make_rollout_fn(env: Env, offset):
 
 # Prior of the ARS running normaliser (ars.init): the typical spread of each observation while walking
 # (rad, rad/s, m/s), and its mean where it is far from 0 (v_x^d: the terrain tasks' constant target; the
-# command task's uniform draw in command_vx_range). make_task shifts the action offset by M0 @ mean, so
+# command task's commands, which wander over command_vx_range: its middle). make_task shifts the action offset by M0 @ mean, so
 # the first iteration runs exactly the hand-tuned policy whatever the prior mean; the prior's weight
 # (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it. Without a mean, the
 # normaliser's centring of v_x^d removed the command policy's l = v_x^d / f feed-forward once the

@@ -175,8 +175,10 @@ def test_command_changes_are_bounded_and_in_range(command_runs):
     vx, vy = cs[..., 0], cs[..., 1]
     assert vx.min() >= CFG.command_vx_range[0] and vx.max() <= CFG.command_vx_range[1]
     assert vy.min() >= CFG.command_vy_range[0] and vy.max() <= CFG.command_vy_range[1]
-    # the initial command: v_x^d in range, no lateral velocity, heading 0
+    # the initial command: from rest, v_x^d at most one change above the range's low end, no lateral
+    # velocity, heading 0
     assert np.all(cs[:, 0, 1:] == 0.0) and np.ptp(cs[:, 0, 0]) > 0.0
+    assert cs[:, 0, 0].max() <= CFG.command_vx_range[0] + CFG.command_dvx
 
 
 def test_terrain_tasks_keep_a_constant_small_forward_command(command_runs):
