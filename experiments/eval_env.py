@@ -1,7 +1,7 @@
 """A policy in its training environment: unperturbed episodes of `mjx_digit.env` (the task's terrain
 distribution, initial noise, command schedule and terminations), batched in MJX. Prints one JSON object.
 
-    python experiments/eval_env.py --task command --policy experiments/policies/command.npz --episodes 64
+    python experiments/eval_env.py --task command --policy runs/RUN/policy.npz --episodes 64
     python experiments/eval_env.py --task slope --policy hand-tuned --episodes 32
 
 `survival` is the share of episodes alive at every control step (what the ARS metric `survival_rate`
