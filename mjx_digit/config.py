@@ -123,9 +123,11 @@ class ControlConfig:
     # exploration noise of 0.04 (the paper's) moves a foot by about 1 cm per std of an observation.
     action_scale: tuple = (0.25, 0.25, 0.25, 0.25, 0.25)
     # Action limits (left-equivalent): step length, ellipse yaw, x', y', z'. y' >= -0.06 keeps the swing
-    # foot's inner edge off the midline, which is why the model needs no foot-foot contact pair.
+    # foot's inner edge off the midline, which is why the model needs no foot-foot contact pair; y' <= 0.3
+    # lets the outer foot catch a sideways drift (with 0.15 the hand-tuned pi_command drifted out of 5 of
+    # 24 episodes of its training environment under lateral commands; with 0.3, 30 of 32).
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
-    action_high: tuple = (0.40, 0.35, 0.25, 0.15, 0.06)
+    action_high: tuple = (0.40, 0.35, 0.25, 0.30, 0.06)
 
 
 # Per-task departures from ControlConfig. Stair policies (Section III-D): "we explicitly choose a higher
