@@ -252,6 +252,8 @@ def export_fields(env: Env, offset) -> dict:
     return {
         "action_scale": np.asarray(c.action_scale, np.float32),
         "action_offset": np.asarray(offset, np.float32),
+        "action_low": np.asarray(c.action_low, np.float32),
+        "action_high": np.asarray(c.action_high, np.float32),
         "gait_frequency": np.float32(c.step_frequency),
         "swing_height": np.float32(c.swing_height),
         "nominal_ellipse": np.asarray(c.nominal_toe, np.float32),

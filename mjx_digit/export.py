@@ -34,6 +34,8 @@ FIELDS: dict[str, tuple[tuple[int, ...] | None, str]] = {
     "obs_std": ((12,), "f"),  # normaliser standard deviation (> 0)
     "action_scale": ((5,), "f"),  # controller: policy output -> ellipse parameters
     "action_offset": ((5,), "f"),
+    "action_low": ((5,), "f"),  # controller: the action is clipped to [action_low, action_high]
+    "action_high": ((5,), "f"),
     "gait_frequency": ((), "f"),  # Hz, walking steps per second
     "swing_height": ((), "f"),  # m, apex of the semi-ellipse
     "nominal_ellipse": (ANY_LENGTH, "f"),  # nominal semi-ellipse parameters
@@ -66,6 +68,8 @@ class Policy:
     obs_std: np.ndarray
     action_scale: np.ndarray
     action_offset: np.ndarray
+    action_low: np.ndarray
+    action_high: np.ndarray
     gait_frequency: np.ndarray
     swing_height: np.ndarray
     nominal_ellipse: np.ndarray
@@ -112,6 +116,9 @@ def _validate(arrays: Mapping[str, np.ndarray], expected_model_sha256: str | Non
         _check_field(key, arrays[key])
     if (arrays["obs_std"] <= 0).any():
         raise PolicyFileError(f"field 'obs_std': entries must be positive, got {arrays['obs_std'].tolist()}")
+    inverted = np.flatnonzero(arrays["action_low"] > arrays["action_high"])
+    if inverted.size:
+        raise PolicyFileError(f"fields 'action_low' / 'action_high': low above high at actions {inverted.tolist()}")
     outside = np.argwhere((arrays["M"] != 0) & ~arrays["mask"])
     if outside.size:
         raise PolicyFileError(f"field 'M': non-zero entries outside 'mask' at (row, col) {outside.tolist()}")

@@ -375,7 +375,8 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     from mjx_digit import train
     from mjx_digit.export import load_policy
 
-    extras = {"action_scale": np.ones(5), "action_offset": np.zeros(5), "gait_frequency": 2.0,
+    extras = {"action_scale": np.ones(5), "action_offset": np.zeros(5), "action_low": -np.ones(5),
+              "action_high": np.ones(5), "gait_frequency": 2.0,
               "swing_height": 0.1, "nominal_ellipse": np.ones(3), "pd_kp": np.ones(12),
               "pd_kd": np.ones(12), "ankle_offsets": np.zeros(2), "torso_gains": np.ones(4)}
     calls = []

@@ -20,7 +20,8 @@ M = np.where(MASK, RNG.normal(size=(5, 12)), 0.0).astype(np.float32)
 OBS_MEAN = RNG.normal(size=12).astype(np.float32)
 OBS_STD = RNG.uniform(0.1, 2.0, 12).astype(np.float32)
 EXTRAS = {
-    "action_scale": np.full(5, 0.1), "action_offset": np.zeros(5), "gait_frequency": 2.0,
+    "action_scale": np.full(5, 0.1), "action_offset": np.zeros(5), "action_low": np.full(5, -0.3),
+    "action_high": np.full(5, 0.3), "gait_frequency": 2.0,
     "swing_height": 0.1, "nominal_ellipse": np.array([0.2, 0.0, 0.0, 0.0, -0.9]),
     "pd_kp": np.full(12, 300), "pd_kd": np.full(12, 8.0), "ankle_offsets": np.array([0.366, 0.065]),
     "torso_gains": np.array([100.0, 10.0, 100.0, 10.0]),
@@ -82,6 +83,8 @@ def test_field_table_covers_policy_and_extras():
      r"field 'obs_mean': non-finite values at \[\[4\]\]"),
     (lambda a: a.update(gait_frequency=np.asarray(np.inf)), "field 'gait_frequency': non-finite"),
     (lambda a: a.update(obs_std=np.zeros(12)), "field 'obs_std': entries must be positive"),
+    (lambda a: a.update(action_low=np.where(np.arange(5) == 3, 0.5, a["action_low"])),
+     r"'action_low' / 'action_high': low above high at actions \[3\]"),
     (lambda a: a.update(mask=np.zeros((5, 12), bool)), "field 'M': non-zero entries outside 'mask'"),
     (lambda a: a.update(model_sha256=np.asarray("xyz")), "field 'model_sha256': 'xyz' is not"),
     (lambda a: a.update(model_sha256=np.asarray("cd" * 32)), "trained on model cdcd"),
