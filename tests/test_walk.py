@@ -45,6 +45,18 @@ def test_native_other_policies_walk(policy):
     _assert_walked(s, logs, 1.5)
 
 
+def test_stair_clearance_climbs_85mm_steps(monkeypatch):
+    """The stair task's higher foot clearance (config.TASK_CONTROL) climbs 8.5 cm steps, native, where the
+    common gait's swing toe stubs the first riser and the robot falls."""
+    argv = ("--policy", "hand-tuned-stair", "--terrain", "stairs:0.4,0.085", "--seconds", "7.5", "--episodes", "4",
+            "--backend", "mujoco", "--seed", "0")
+    s, _ = _run(*argv)
+    assert s["success_rate"] >= 0.75 and s["distance_m_mean"] >= 1.2, s  # risers at 0.5, 0.9, 1.3 m
+    monkeypatch.setattr(evaluate, "control_config", lambda task: ControlConfig())
+    common, _ = _run(*argv)
+    assert common["success_rate"] == 0.0 and common["distance_m_mean"] < 1.0, common
+
+
 def test_command_speed_is_tracked():
     for speed in (0.15, 0.45):
         s, _ = _run("--policy", "hand-tuned-command", "--seconds", "12", "--episodes", "1", "--backend", "mujoco", "--speed", str(speed))
