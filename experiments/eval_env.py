@@ -22,6 +22,7 @@ import numpy as np
 
 from mjx_digit import env as envlib
 from mjx_digit import export, gait, policy, terrain
+from mjx_digit.config import EnvConfig
 from mjx_digit.model import model_sha256, put_mjx
 
 
@@ -38,7 +39,7 @@ def _walker(task: str, path: str, env: envlib.Env):
 
 
 def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | None) -> dict:
-    env_cfg = envlib.EnvConfig() if seconds is None else envlib.EnvConfig(episode_seconds=seconds)
+    env_cfg = EnvConfig() if seconds is None else EnvConfig(episode_seconds=seconds)
     env = envlib.Env(task, env=env_cfg)
     M, mean, std, offset = (jnp.asarray(x) for x in _walker(task, path, env))
     mx = put_mjx(env.mj_model())
