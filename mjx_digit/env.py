@@ -231,9 +231,9 @@ def make_rollout_fn(env: Env, offset):
 # Prior of the ARS running normaliser (ars.init): the typical spread of each observation while walking
 # (rad, rad/s, m/s), and its mean where it is far from 0 (v_x^d: the terrain tasks' constant target; for
 # the command task, whose commands wander over command_vx_range, its middle). make_task shifts the action
-# offset by M0 @ mean, so the first iteration runs exactly the hand-tuned policy whatever the prior mean; the prior's weight
-# (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it. Without a mean, the
-# normaliser's centring of v_x^d removed the command policy's l = v_x^d / f feed-forward once the
+# offset by M0 @ mean, so the first iteration runs exactly the hand-tuned policy whatever the prior mean;
+# the prior's weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
+# Without a mean, the normaliser's centring of v_x^d removed the command policy's l = v_x^d / f feed-forward once the
 # running mean took over (seen on the GPU: survival 66 % -> 1 % in 8 iterations).
 OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.35, 0.08, 0.08, 0.2, 0.25, 0.25, 0.2], np.float32)
 
