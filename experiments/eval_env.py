@@ -21,9 +21,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_digit import env as envlib
-from mjx_digit import export, gait, policy, terrain
+from mjx_digit import evaluate as evaluate_cli
+from mjx_digit import gait, policy, terrain
 from mjx_digit.config import EnvConfig
-from mjx_digit.model import model_sha256, put_mjx
+from mjx_digit.model import put_mjx
 
 
 def _walker(task: str, path: str, env: envlib.Env):
@@ -32,7 +33,10 @@ def _walker(task: str, path: str, env: envlib.Env):
         M = policy.hand_tuned(task, env.ctrl)
         offset = policy.action_offset(task, env.ctrl, env.env.terrain_speed)
         return M, np.zeros(policy.OBS_DIM, np.float32), np.ones(policy.OBS_DIM, np.float32), offset
-    pol = export.load_policy(path, expected_model_sha256=model_sha256())
+    try:
+        pol, _ = evaluate_cli.checked_policy(path)  # also refuses constants other than this controller's
+    except evaluate_cli.export.PolicyFileError as error:
+        raise SystemExit(f"error: {error}") from None
     if pol.task != task:
         raise SystemExit(f"error: {path} is a {pol.task!r} policy, not {task!r}")
     return pol.M, pol.obs_mean, pol.obs_std, pol.action_offset

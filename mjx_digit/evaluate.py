@@ -88,15 +88,20 @@ def _command(args, task: str) -> np.ndarray:
     return np.array([EnvConfig().terrain_speed, 0.0, 0.0], np.float32)
 
 
-def load_walker(path: str, args) -> tuple[rollout.Walker, ControlConfig]:
-    """An exported policy as the controller's Walker, with its task's controller constants; refuses a
-    policy whose constants differ from this controller's (it would not behave as trained)."""
+def checked_policy(path: str) -> tuple[export.Policy, ControlConfig]:
+    """An exported policy and its task's controller constants; refuses a policy trained on another model
+    or whose constants differ from this controller's (it would not behave as trained)."""
     pol = export.load_policy(path, expected_model_sha256=model_sha256())
-    cfg = control_config(pol.task)
-    expected = env.export_fields(env.Env(pol.task, ctrl=cfg), pol.action_offset)
-    for key, value in expected.items():
+    task_env = env.Env(pol.task)
+    for key, value in env.export_fields(task_env, pol.action_offset).items():
         if not np.allclose(getattr(pol, key), value):
             raise export.PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
+    return pol, task_env.ctrl
+
+
+def load_walker(path: str, args) -> tuple[rollout.Walker, ControlConfig]:
+    """An exported policy (checked_policy) as the controller's Walker, with its controller constants."""
+    pol, cfg = checked_policy(path)
     walker = rollout.Walker(M=pol.M, mean=pol.obs_mean, std=pol.obs_std, offset=pol.action_offset, command=_command(args, pol.task))
     return walker, cfg
 
