@@ -33,7 +33,7 @@ case "$stage" in
     # One process per task, side by side: their compilations overlap on the host's cores and one call
     # pays one machine start. Each takes at most 30 % of the GPU's memory. The run directories stay
     # outside $OUT (their TensorBoard and checkpoint files would exceed what comes back); each task's
-    # metrics.csv and policy.npz are copied out as they are written.
+    # metrics.csv and policy.npz (exported at every checkpoint) are copied out as they are written.
     runs=${RUNS:-/tmp/runs}
     for task in slope stair command; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.3 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task "$task" \
@@ -42,14 +42,17 @@ case "$stage" in
     done
     while [ -n "$(jobs -r)" ]; do
       sleep 10
-      for task in slope stair command; do
-        [ -f "$runs/$task/metrics.csv" ] && cp "$runs/$task/metrics.csv" "$OUT/${task}_metrics.csv"
+      for task in slope stair command; do  # the policy is exported at every checkpoint
+        for f in metrics.csv policy.npz; do
+          [ -f "$runs/$task/$f" ] && cp "$runs/$task/$f" "$OUT/${task}_$f"
+        done
       done
     done
     wait
     for task in slope stair command; do
-      [ -f "$runs/$task/metrics.csv" ] && cp "$runs/$task/metrics.csv" "$OUT/${task}_metrics.csv"
-      [ -f "$runs/$task/policy.npz" ] && cp "$runs/$task/policy.npz" "$OUT/${task}_policy.npz"
+      for f in metrics.csv policy.npz; do
+        [ -f "$runs/$task/$f" ] && cp "$runs/$task/$f" "$OUT/${task}_$f"
+      done
       { echo "== $task"; grep -E "^it " "$runs.$task.log" | tail -n 3; tail -n 3 "$runs.$task.log"; } | tee -a "$OUT/card.txt"
     done
     ;;

@@ -99,6 +99,7 @@ def run_training(
     devices: Sequence[jax.Device] | None = None,
     normalizer_prior: Mapping[str, Any] | None = None,
     max_seconds: float | None = None,
+    on_checkpoint: Callable[[ars.ARSState], None] | None = None,
 ) -> ars.ARSState:
     """Run ARS until ``cfg.iterations`` iterations are done and return the final state.
 
@@ -111,7 +112,8 @@ def run_training(
     ``iteration_s`` and ``env_steps_per_s`` (batched env steps, ``rollouts * episode_steps``, per
     second of that iteration, compile included in the first). With ``max_seconds``, training stops
     (checkpointed) after the first iteration that ends past that wall-clock budget; ``--resume`` with the
-    same configuration continues it.
+    same configuration continues it. ``on_checkpoint(state)`` is called after every checkpoint is saved
+    (``main`` exports the policy there, so a run cut at any moment leaves a usable ``policy.npz``).
     """
     import orbax.checkpoint as ocp
     from tensorboardX import SummaryWriter
@@ -164,6 +166,8 @@ def run_training(
                 out_of_time = max_seconds is not None and time.perf_counter() - started > max_seconds
                 if it % cfg.checkpoint_every == 0 or it == cfg.iterations or out_of_time:
                     manager.save(it, args=ocp.args.StandardSave(state))
+                    if on_checkpoint is not None:
+                        on_checkpoint(state)
                 if progress is not None:
                     progress(it, metrics)
                 if out_of_time:
@@ -268,22 +272,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(json.dumps({"run_dir": run_dir, "ars": dataclasses.asdict(cfg), "run": run_info,
                       "devices": [str(device) for device in jax.devices()]},
                      indent=2, default=_json_value))
+    policy_path = os.path.join(run_dir, "policy.npz")
+
+    def write_policy(state: ars.ARSState) -> None:
+        obs_mean, obs_std = ars.normalizer_mean_std(cfg, state.normalizer)
+        with open(os.path.join(run_dir, "config.json")) as f:
+            config_json = f.read()
+        export_policy(policy_path, M=np.asarray(state.M), mask=np.asarray(state.mask),
+                      obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
+                      config_json=config_json, model_hash=extra_info["model_sha256"],
+                      extras=extra_info["export_fields"])
+
     try:
         state = run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
                              progress=ProgressBar(cfg.iterations), run_info=run_info,
                              normalizer_prior=extra_info.get("normalizer_prior"),
-                             max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes)
+                             max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes,
+                             on_checkpoint=write_policy)
     except RunDirError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    obs_mean, obs_std = ars.normalizer_mean_std(cfg, state.normalizer)
-    with open(os.path.join(run_dir, "config.json")) as f:
-        config_json = f.read()
-    policy_path = os.path.join(run_dir, "policy.npz")
-    export_policy(policy_path, M=np.asarray(state.M), mask=np.asarray(state.mask),
-                  obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
-                  config_json=config_json, model_hash=extra_info["model_sha256"],
-                  extras=extra_info["export_fields"])
+    write_policy(state)  # also when a resumed run had nothing left to do
     print(f"policy written to {policy_path}")
     return 0
 

@@ -238,9 +238,10 @@ def test_all_nan_and_summed_nan_statistics_leave_state_unchanged():
 # --- run_training: files, determinism, resume after SIGKILL ------------------------------------
 
 def test_run_training_writes_the_run(tmp_path):
-    seen = []
+    seen, saved = [], []
     state = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), run_info={"task": "toy"},
-                         progress=lambda it, m: seen.append((it, m["env_steps_per_s"])))
+                         progress=lambda it, m: seen.append((it, m["env_steps_per_s"])),
+                         on_checkpoint=lambda s: saved.append(int(s.iteration)))
     assert [it for it, _ in seen] == list(range(1, TOY_CFG.iterations + 1))
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["ars"]["directions"] == 8 and config["run"] == {"task": "toy"}
@@ -250,7 +251,7 @@ def test_run_training_writes_the_run(tmp_path):
     assert [int(r["iteration"]) for r in rows] == list(range(1, TOY_CFG.iterations + 1))
     assert list(tmp_path.glob("tensorboard/events.out.tfevents.*"))
     steps = sorted(int(p.name) for p in (tmp_path / "checkpoints").iterdir() if p.name.isdigit())
-    assert steps == [2, 4, 6]
+    assert steps == [2, 4, 6] and saved == steps  # on_checkpoint after every checkpoint
     again = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path / "again"))
     np.testing.assert_array_equal(state.M, again.M)  # same seed, same result
     with pytest.raises(RunDirError, match="already holds checkpoints"):
