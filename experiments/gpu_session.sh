@@ -37,7 +37,7 @@ case "$stage" in
     runs=${RUNS:-/tmp/runs}
     for task in slope stair command; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.3 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task "$task" \
-        --preset "${PRESET:-full}" --iterations 300 --max-minutes "${MINUTES:-7.5}" --checkpoint-every 5 \
+        --preset "${PRESET:-full}" --iterations 300 --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" \
         --run-dir "$runs/$task" > "$runs.$task.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
