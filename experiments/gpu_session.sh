@@ -35,10 +35,11 @@ case "$stage" in
     # outside $OUT (their TensorBoard and checkpoint files would exceed what comes back); each task's
     # metrics.csv and policy.npz (exported at every checkpoint) are copied out as they are written.
     runs=${RUNS:-/tmp/runs}
+    mkdir -p "$runs"
     for task in slope stair command; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.3 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task "$task" \
         --preset "${PRESET:-full}" --iterations 300 --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" \
-        --run-dir "$runs/$task" > "$runs.$task.log" 2>&1 &
+        --run-dir "$runs/$task" > "$runs/$task.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
       sleep 10
@@ -53,11 +54,11 @@ case "$stage" in
       for f in metrics.csv policy.npz; do
         [ -f "$runs/$task/$f" ] && cp "$runs/$task/$f" "$OUT/${task}_$f"
       done
-      { echo "== $task"; grep -E "^it " "$runs.$task.log" | tail -n 3; tail -n 3 "$runs.$task.log"; } | tee -a "$OUT/card.txt"
+      { echo "== $task"; grep -E "^it " "$runs/$task.log" | tail -n 3; tail -n 3 "$runs/$task.log"; } | tee -a "$OUT/card.txt"
     done
     ;;
   *)
-    echo "unknown stage $stage: expected bench or train" >&2
+    echo "unknown stage $stage: expected bench, train or train-all" >&2
     exit 2
     ;;
 esac
