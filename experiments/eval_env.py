@@ -22,7 +22,7 @@ import numpy as np
 
 from mjx_digit import env as envlib
 from mjx_digit import evaluate as evaluate_cli
-from mjx_digit import gait, policy, terrain
+from mjx_digit import export, gait, policy, terrain
 from mjx_digit.config import EnvConfig
 from mjx_digit.model import put_mjx
 
@@ -35,7 +35,7 @@ def _walker(task: str, path: str, env: envlib.Env):
         return M, np.zeros(policy.OBS_DIM, np.float32), np.ones(policy.OBS_DIM, np.float32), offset
     try:
         pol, _ = evaluate_cli.checked_policy(path)  # also refuses constants other than this controller's
-    except evaluate_cli.export.PolicyFileError as error:
+    except export.PolicyFileError as error:
         raise SystemExit(f"error: {error}") from None
     if pol.task != task:
         raise SystemExit(f"error: {path} is a {pol.task!r} policy, not {task!r}")
@@ -73,7 +73,7 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
               "nan_episodes": int(nan.sum()), "wall_s": round(time.perf_counter() - t0, 1), "device": str(jax.devices()[0])}
     if task == "command":
         result |= {"vel_err_mps_mean": float(e_v.mean()), "yaw_err_deg_mean": float(np.rad2deg(e_yaw.mean()))}
-    if task != "command":  # per terrain of the training set
+    else:  # per terrain of the training set
         values = np.asarray(ters.params)[:, 1]
         result["survival_by_terrain"] = {f"{v:g}": float(survived[values == v].mean()) for v in np.unique(values)}
     return result

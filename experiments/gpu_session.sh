@@ -36,6 +36,13 @@ case "$stage" in
     # metrics.csv and policy.npz (exported at every checkpoint) are copied out as they are written.
     runs=${RUNS:-/tmp/runs}
     mkdir -p "$runs"
+    copy_out() {  # each task's metrics.csv and policy.npz (exported at every checkpoint) into $OUT
+      for task in slope stair command; do
+        for f in metrics.csv policy.npz; do
+          [ -f "$runs/$task/$f" ] && cp "$runs/$task/$f" "$OUT/${task}_$f"
+        done
+      done
+    }
     for task in slope stair command; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.3 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task "$task" \
         --preset "${PRESET:-full}" --iterations 300 --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" \
@@ -43,17 +50,11 @@ case "$stage" in
     done
     while [ -n "$(jobs -r)" ]; do
       sleep 10
-      for task in slope stair command; do  # the policy is exported at every checkpoint
-        for f in metrics.csv policy.npz; do
-          [ -f "$runs/$task/$f" ] && cp "$runs/$task/$f" "$OUT/${task}_$f"
-        done
-      done
+      copy_out
     done
     wait
+    copy_out
     for task in slope stair command; do
-      for f in metrics.csv policy.npz; do
-        [ -f "$runs/$task/$f" ] && cp "$runs/$task/$f" "$OUT/${task}_$f"
-      done
       { echo "== $task"; grep -E "^it " "$runs/$task.log" | tail -n 3; tail -n 3 "$runs/$task.log"; } | tee -a "$OUT/card.txt"
     done
     ;;

@@ -112,8 +112,9 @@ def run_training(
     ``iteration_s`` and ``env_steps_per_s`` (batched env steps, ``rollouts * episode_steps``, per
     second of that iteration, compile included in the first). With ``max_seconds``, training stops
     (checkpointed) after the first iteration that ends past that wall-clock budget; ``--resume`` with the
-    same configuration continues it. ``on_checkpoint(state)`` is called after every checkpoint is saved
-    (``main`` exports the policy there, so a run cut at any moment leaves a usable ``policy.npz``).
+    same configuration continues it. ``on_checkpoint(state)`` is called after every checkpoint is saved,
+    and once with the restored state when a resumed run has nothing left to do (``main`` exports the
+    policy there, so a run cut at any moment leaves a usable ``policy.npz``).
     """
     import orbax.checkpoint as ocp
     from tensorboardX import SummaryWriter
@@ -148,6 +149,8 @@ def run_training(
         iteration_fn = ars.make_iteration(cfg, rollout_fn, devices)
         env_steps = cfg.rollouts * cfg.episode_steps
         started = time.perf_counter()
+        if start >= cfg.iterations and on_checkpoint is not None:
+            on_checkpoint(state)
         with open(csv_path, "a", newline="") as csv_file, \
                 SummaryWriter(os.path.join(run_dir, "tensorboard"), purge_step=start + 1) as tb:
             writer = csv.DictWriter(csv_file, METRIC_COLUMNS)
@@ -284,15 +287,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                       extras=extra_info["export_fields"])
 
     try:
-        state = run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
-                             progress=ProgressBar(cfg.iterations), run_info=run_info,
-                             normalizer_prior=extra_info.get("normalizer_prior"),
-                             max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes,
-                             on_checkpoint=write_policy)
+        run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
+                     progress=ProgressBar(cfg.iterations), run_info=run_info,
+                     normalizer_prior=extra_info.get("normalizer_prior"),
+                     max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes,
+                     on_checkpoint=write_policy)
     except RunDirError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    write_policy(state)  # also when a resumed run had nothing left to do
     print(f"policy written to {policy_path}")
     return 0
 

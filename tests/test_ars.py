@@ -256,6 +256,10 @@ def test_run_training_writes_the_run(tmp_path):
     np.testing.assert_array_equal(state.M, again.M)  # same seed, same result
     with pytest.raises(RunDirError, match="already holds checkpoints"):
         run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), run_info={"task": "toy"})
+    done = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), resume=True, run_info={"task": "toy"},
+                        on_checkpoint=lambda s: saved.append(int(s.iteration)))
+    assert saved == steps + [6]  # a finished run resumed: on_checkpoint once, with the restored state
+    np.testing.assert_array_equal(done.M, state.M)
     other = dataclasses.replace(TOY_CFG, noise=0.2)
     with pytest.raises(RunDirError, match=r"differs in \['noise'\]"):
         run_training(other, toy_rollout, M0, MASK, str(tmp_path), resume=True,
