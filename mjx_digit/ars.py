@@ -1,5 +1,6 @@
 """Augmented Random Search (Mania, Guy & Recht 2018, "Simple random search provides a competitive
-approach to reinforcement learning"), variant V2-t, for the linear policy ``action = M @ s_norm``.
+approach to reinforcement learning"), variant V2-t, for the linear policy
+``action = M @ ((s - mu) / sigma) + c``.
 
 One iteration j (all of it one compiled function, see :func:`make_iteration`):
 
@@ -8,12 +9,12 @@ One iteration j (all of it one compiled function, see :func:`make_iteration`):
    sub-space of this parameter space").
 2. Roll out the antithetic pair ``M_j + nu delta_k`` and ``M_j - nu delta_k`` (``nu = cfg.noise``),
    ``E = cfg.episodes_per_direction`` episodes each, with the normaliser ``(mu_j, sigma_j)`` of the
-   previous iterations: ``action = M (s - mu_j) / sigma_j``. ``r_{k,+}``, ``r_{k,-}`` are the returns
-   averaged over the E episodes.
+   previous iterations and the bias ``c_j``: ``action = M (s - mu_j) / sigma_j + c_j``. ``r_{k,+}``,
+   ``r_{k,-}`` are the returns averaged over the E episodes.
 3. Keep the ``b = cfg.top`` directions with the largest ``max(r_{k,+}, r_{k,-})`` (the "-t" of V2-t).
 4. V2-t update::
 
-       M_{j+1} = M_j + alpha / (b sigma_R) * sum_{k in top b} (r_{k,+} - r_{k,-}) delta_k
+       M'_{j+1} = M_j + alpha / (b sigma_R) * sum_{k in top b} (r_{k,+} - r_{k,-}) delta_k
 
    with ``alpha = cfg.step_size`` and ``sigma_R`` the standard deviation of the 2b selected returns.
    The bracketed step is handed to optax as the negative gradient, so ``cfg.optimizer = "sgd"`` is
@@ -24,6 +25,16 @@ One iteration j (all of it one compiled function, see :func:`make_iteration`):
 
        n = n_a + n_b,  d = mean_b - mean_a,
        mean = mean_a + d n_b / n,   M2 = M2_a + M2_b + d^2 n_a n_b / n,   sigma = sqrt(M2 / n).
+
+6. Policy-preserving normaliser move (our addition to V2): the new statistics must not change the
+   policy, only the coordinates ARS searches in, so M and the bias are re-expressed::
+
+       M_{j+1} = M'_{j+1} diag(sigma_{j+1} / sigma_j),   c_{j+1} = c_j + M'_{j+1} (mu_{j+1} - mu_j) / sigma_j
+
+   which keeps ``M (s - mu) / sigma + c`` the same function of ``s``. Plain V2 lets the policy drift
+   with the statistics; from a hand-tuned warm start that drift alone wrecked the walkers (the running
+   statistics of pi_command's own rollouts scale its raw gains by 0.8 to 290 and shift x' by 2.8 cm;
+   BENCHMARKS.md, "ARS from a warm start").
 
 A rollout whose simulator state became NaN (or whose return is not finite) is a failed episode: its
 return is replaced by ``cfg.nan_return`` or, when that is ``None``, by the lowest finite return of the
@@ -76,10 +87,11 @@ class RolloutResult:
     obs_count: jax.Array
 
 
-RolloutFn = Callable[[jax.Array, jax.Array, jax.Array, jax.Array], RolloutResult]
-"""``rollout_fn(M_batch f32[P,5,12], obs_mean f32[12], obs_std f32[12], key) -> RolloutResult``.
+RolloutFn = Callable[[jax.Array, jax.Array, jax.Array, jax.Array, jax.Array], RolloutResult]
+"""``rollout_fn(M_batch f32[P,5,12], obs_mean f32[12], obs_std f32[12], bias f32[5], key) -> RolloutResult``.
 
-A pure JAX function: member p runs the policy ``action = M_batch[p] @ ((obs - obs_mean) / obs_std)``.
+A pure JAX function: member p runs the policy
+``action = M_batch[p] @ ((obs - obs_mean) / obs_std) + bias``.
 Layout of the batch: ``p = sign * K * E + k * E + e`` with sign 0 for ``M + nu delta_k`` and 1 for
 ``M - nu delta_k``, k the direction and e the episode. Giving members p and p + K * E the same
 terrain and initial state (e.g. ``keys = split(key, K * E)`` tiled twice) makes ``r_+ - r_-`` a
@@ -101,6 +113,7 @@ class ARSState:
     """Everything needed to continue training bitwise-identically (what a checkpoint holds)."""
 
     M: jax.Array  # f32[5, 12]
+    bias: jax.Array  # f32[5], the policy's constant term c (moves only with the normaliser, step 6)
     mask: jax.Array  # bool[5, 12], entries ARS may change
     normalizer: NormalizerState
     opt_state: optax.OptState
@@ -158,10 +171,10 @@ def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = N
 
     Warm start under normalisation: ``M0`` is in raw observation units. With ``normalizer_prior``
     (``{"count": n, "mean": mu0 [12], "std": sigma0 [12]}``, as if n observations with that mean and
-    std had been seen) and ``cfg.normalize_observations`` on, the normaliser starts from the prior
-    and M starts at ``M0 * sigma0`` (column-wise), so that the first iteration runs the raw ``M0``
-    policy up to the constant ``M0 @ mu0``, which the caller folds into its action offset; the running
-    statistics then move the normaliser from the prior.
+    std had been seen) and ``cfg.normalize_observations`` on, the normaliser starts from the prior,
+    M at ``M0 * sigma0`` (column-wise) and the bias at ``M0 @ mu0``, so that the first iteration runs
+    exactly the raw policy ``M0 @ s``; the running statistics then move the normaliser from the prior
+    without changing the policy (step 6 of the module docstring).
     """
     M0 = _check_matrix("M0", M0, np.float32)
     mask = _check_matrix("mask", mask, bool)
@@ -181,10 +194,14 @@ def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = N
             raise ValueError("normalizer_prior needs count > 0 and std > 0")
         normalizer = NormalizerState(count=jnp.float32(count), mean=jnp.asarray(mean),
                                      m2=jnp.asarray(std**2 * count, jnp.float32))
+        bias = M0 @ mean
         M0 = M0 * std[None, :]
+    else:
+        bias = np.zeros(ACTION_DIM, np.float32)
     M = jnp.asarray(M0)
     state = ARSState(
         M=M,
+        bias=jnp.asarray(bias, jnp.float32),
         mask=jnp.asarray(mask),
         normalizer=normalizer,
         opt_state=make_optimizer(cfg).init(M),
@@ -272,7 +289,7 @@ def make_iteration(
     Metrics (scalars): ``return_mean``, ``return_max`` (over rollouts, failed ones at their replaced
     return), ``return_best_dir`` (best ``max(r+, r-)``), ``episode_length_mean``, ``survival_rate``
     (share of rollouts that lasted ``cfg.episode_steps`` without NaN), ``nan_count`` (failed
-    rollouts), ``sigma_r``, ``update_norm`` (Frobenius norm of the change of M), ``update_skipped``
+    rollouts), ``sigma_r``, ``update_norm`` (Frobenius norm of the ARS step, step 4), ``update_skipped``
     (1 if a non-finite update was discarded), ``normalizer_skipped`` (1 if non-finite statistics
     were discarded).
     """
@@ -295,7 +312,7 @@ def make_iteration(
         m_batch = jax.lax.with_sharding_constraint(m_batch.reshape(p, ACTION_DIM, OBS_DIM), split)
 
         obs_mean, obs_std = normalizer_mean_std(cfg, state.normalizer)
-        result = rollout_fn(m_batch, obs_mean, obs_std, key_rollout)
+        result = rollout_fn(m_batch, obs_mean, obs_std, state.bias, key_rollout)
         _check_result(result, p)
         result = jax.lax.with_sharding_constraint(result, replicated)
 
@@ -328,6 +345,9 @@ def make_iteration(
         merged = merge_normalizer(state.normalizer, obs_sum, obs_sumsq, obs_count)
         normalizer = jax.tree.map(lambda new, old: jnp.where(stats_ok, new, old),
                                   merged, state.normalizer)
+        next_mean, next_std = normalizer_mean_std(cfg, normalizer)
+        moved_m = new_m * (next_std / obs_std)[None, :]  # step 6: the same policy in the new coordinates
+        bias = state.bias + new_m @ ((next_mean - obs_mean) / obs_std)
 
         lengths = result.lengths.astype(jnp.float32)
         survived = (lengths >= cfg.episode_steps) & ~failed
@@ -343,7 +363,7 @@ def make_iteration(
             "update_skipped": 1.0 - update_ok.astype(jnp.float32),
             "normalizer_skipped": 1.0 - stats_ok.astype(jnp.float32),
         }
-        new_state = ARSState(M=new_m, mask=state.mask, normalizer=normalizer, opt_state=opt_state,
+        new_state = ARSState(M=moved_m, bias=bias, mask=state.mask, normalizer=normalizer, opt_state=opt_state,
                              key=key, iteration=state.iteration + 1)
         return new_state, metrics
 

@@ -207,8 +207,9 @@ def make_rollout_fn(env: Env, offset):
     mx = put_mjx(env.mj_model())
     offset = jnp.asarray(offset)
 
-    def rollout_fn(M_batch, mean, std, key):
+    def rollout_fn(M_batch, mean, std, bias, key):
         P = M_batch.shape[0]
+        member_offset = offset + jnp.asarray(env.ctrl.action_scale) * bias  # policy.act's a = offset + scale (M s_norm + bias)
         half = P // 2
         k_ter, k_ep = jax.random.split(key)
         ters = terrain.sample(k_ter, TASK_TERRAIN[env.task], half, env.terrain_cfg)
@@ -219,7 +220,7 @@ def make_rollout_fn(env: Env, offset):
             mx_b, axes = terrain.batch_model(mx, ters, env.terrain_cfg)
         else:
             mx_b, axes = mx, None
-        run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, offset, k, t), in_axes=(axes, 0, 0, 0))
+        run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, member_offset, k, t), in_axes=(axes, 0, 0, 0))
         st = run(mx_b, M_batch, keys, ters)
         return ars.RolloutResult(
             returns=st.ret, lengths=st.length, nan=st.nan, obs_sum=st.obs_sum, obs_sumsq=st.obs_sumsq, obs_count=st.obs_count
@@ -230,11 +231,9 @@ def make_rollout_fn(env: Env, offset):
 
 # Prior of the ARS running normaliser (ars.init): the typical spread of each observation while walking
 # (rad, rad/s, m/s), and its mean where it is far from 0 (v_x^d: the terrain tasks' constant target; for
-# the command task, whose commands wander over command_vx_range, its middle). make_task shifts the action
-# offset by M0 @ mean, so the first iteration runs exactly the hand-tuned policy whatever the prior mean;
-# the prior's weight (NORMALIZER_PRIOR_COUNT observations) keeps the first batches from swinging it.
-# Without a mean, the normaliser's centring of v_x^d removed the command policy's l = v_x^d / f feed-forward once the
-# running mean took over (seen on the GPU: survival 66 % -> 1 % in 8 iterations).
+# the command task, whose commands wander over command_vx_range, its middle). ars.init starts the policy's
+# bias at M0 @ mean, so the first iteration runs exactly the hand-tuned policy, and later moves of the
+# running statistics leave the policy as it is (ars.py, step 6).
 OBS_SCALE_PRIOR = np.array([0.03, 0.02, 0.05, 0.3, 0.2, 0.35, 0.08, 0.08, 0.2, 0.25, 0.25, 0.2], np.float32)
 
 
@@ -281,8 +280,7 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
     env = Env(task, env=env_cfg)
     M0 = policy.hand_tuned(task, env.ctrl)
     mean0 = obs_mean_prior(task, env_cfg)
-    # a = offset + scale M0 (s - mean0) + scale M0 mean0: the hand-tuned policy, exactly, at the start
-    offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed) + np.asarray(env.ctrl.action_scale) * (M0 @ mean0)
+    offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed)  # ars.init's bias M0 @ mean0 comes on top
     extra_info = {
         "model_sha256": model_sha256(),
         "export_fields": export_fields(env, offset),

@@ -281,10 +281,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         obs_mean, obs_std = ars.normalizer_mean_std(cfg, state.normalizer)
         with open(os.path.join(run_dir, "config.json")) as f:
             config_json = f.read()
+        extras = dict(extra_info["export_fields"])
+        # ARS's policy is M s_norm + bias; the exported one folds the bias into the action offset
+        extras["action_offset"] = extras["action_offset"] + extras["action_scale"] * np.asarray(state.bias)
         export_policy(policy_path, M=np.asarray(state.M), mask=np.asarray(state.mask),
                       obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
-                      config_json=config_json, model_hash=extra_info["model_sha256"],
-                      extras=extra_info["export_fields"])
+                      config_json=config_json, model_hash=extra_info["model_sha256"], extras=extras)
 
     try:
         run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,

@@ -44,7 +44,7 @@ M0 = np.zeros((5, 12), np.float32)
 M0[np.arange(5), np.arange(5)] = -0.05  # a weak hand-tuned start
 
 
-def toy_rollout(m_batch, obs_mean, obs_std, key):
+def toy_rollout(m_batch, obs_mean, obs_std, bias, key):
     """Members p and p + P/2 (the + and - of one direction and episode) share start and noise."""
     p = m_batch.shape[0]
     keys = jax.random.split(key, p // 2)
@@ -58,7 +58,7 @@ def toy_rollout(m_batch, obs_mean, obs_std, key):
         def step(carry, w):
             x, alive = carry
             obs = x + OBS_OFFSET
-            u = m @ ((obs - obs_mean) / obs_std)
+            u = m @ ((obs - obs_mean) / obs_std) + bias
             x_next = A_DIAG * x + B @ u + w
             reward = alive * (1.0 - jnp.mean(x**2))
             alive_next = alive * (jnp.max(jnp.abs(x_next)) < 3.0)
@@ -72,9 +72,9 @@ def toy_rollout(m_batch, obs_mean, obs_std, key):
                              obs_sum=obs_sum, obs_sumsq=obs_sumsq, obs_count=obs_count)
 
 
-def nan_rollout(m_batch, obs_mean, obs_std, key):
+def nan_rollout(m_batch, obs_mean, obs_std, bias, key):
     """The toy with every third member's simulation gone NaN (return, statistics and flag)."""
-    result = toy_rollout(m_batch, obs_mean, obs_std, key)
+    result = toy_rollout(m_batch, obs_mean, obs_std, bias, key)
     bad = jnp.arange(m_batch.shape[0]) % 3 == 0
     return result.replace(
         returns=jnp.where(bad, jnp.nan, result.returns),
@@ -119,9 +119,9 @@ def test_init_rejects_bad_warm_start():
 def test_one_compilation_for_every_iteration():
     traces = []
 
-    def counted(m_batch, obs_mean, obs_std, key):
+    def counted(m_batch, obs_mean, obs_std, bias, key):
         traces.append(1)  # runs only while JAX traces, i.e. once per compilation
-        return toy_rollout(m_batch, obs_mean, obs_std, key)
+        return toy_rollout(m_batch, obs_mean, obs_std, bias, key)
 
     iteration = ars.make_iteration(TOY_CFG, counted)
     state = _state()
@@ -131,8 +131,8 @@ def test_one_compilation_for_every_iteration():
 
 
 def test_rollout_result_shapes_are_checked():
-    def wrong(m_batch, obs_mean, obs_std, key):
-        return toy_rollout(m_batch, obs_mean, obs_std, key).replace(returns=jnp.zeros(3))
+    def wrong(m_batch, obs_mean, obs_std, bias, key):
+        return toy_rollout(m_batch, obs_mean, obs_std, bias, key).replace(returns=jnp.zeros(3))
 
     with pytest.raises(ValueError, match="returns with shape"):
         ars.make_iteration(TOY_CFG, wrong)(_state())
@@ -163,10 +163,11 @@ def test_update_is_the_v2t_formula():
                     step_seconds=1.0, step_size=0.1, noise=0.2)
     W = jnp.asarray(np.random.default_rng(1).normal(size=(5, 12)), jnp.float32)
 
-    def linear(m_batch, obs_mean, obs_std, key):
+    def linear(m_batch, obs_mean, obs_std, bias, key):
         p = m_batch.shape[0]
+        # observations of mean 0 and std 1: the normaliser stays where it starts, so M is not moved
         return ars.RolloutResult(returns=jnp.einsum("pij,ij->p", m_batch, W), lengths=jnp.ones(p),
-                                 nan=jnp.zeros(p, bool), obs_sum=jnp.ones((p, 12)),
+                                 nan=jnp.zeros(p, bool), obs_sum=jnp.zeros((p, 12)),
                                  obs_sumsq=jnp.ones((p, 12)), obs_count=jnp.ones(p))
 
     state = _state(cfg)
@@ -183,7 +184,46 @@ def test_update_is_the_v2t_formula():
     np.testing.assert_allclose(metrics["sigma_r"], sigma, rtol=1e-5)
     np.testing.assert_allclose(metrics["return_best_dir"], np.maximum(r_plus, r_minus).max(), rtol=1e-5)
     assert float(metrics["survival_rate"]) == 1.0 and int(new.iteration) == 1
-    np.testing.assert_allclose(new.normalizer.mean, 1.0)
+    mean, std = ars.normalizer_mean_std(cfg, new.normalizer)
+    np.testing.assert_allclose(mean, 0.0)
+    np.testing.assert_allclose(std, 1.0)
+    np.testing.assert_allclose(metrics["update_norm"], np.linalg.norm(expected - M0), rtol=1e-5)
+
+
+def _policy(state, cfg, obs):
+    mean, std = ars.normalizer_mean_std(cfg, state.normalizer)
+    return (np.asarray(state.M) @ ((obs - np.asarray(mean)) / np.asarray(std)).T).T + np.asarray(state.bias)
+
+
+def test_normaliser_moves_keep_the_policy():
+    """Step 6: statistics far from the prior change M and the bias but not the policy's actions."""
+    cfg = dataclasses.replace(TOY_CFG, episodes_per_direction=1)
+    rng = np.random.default_rng(2)
+    obs_mean, obs_std = rng.normal(size=12).astype(np.float32), rng.uniform(0.2, 3.0, 12).astype(np.float32)
+
+    def flat(m_batch, mean, std, bias, key):  # equal returns: the ARS step is zero
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.ones(p), lengths=jnp.ones(p), nan=jnp.zeros(p, bool),
+                                 obs_sum=jnp.broadcast_to(obs_mean, (p, 12)) * 100.0,
+                                 obs_sumsq=jnp.broadcast_to(obs_mean**2 + obs_std**2, (p, 12)) * 100.0,
+                                 obs_count=jnp.full(p, 100.0))
+
+    prior = {"count": 50.0, "mean": np.linspace(0.0, 0.5, 12), "std": np.full(12, 0.5)}
+    M_warm = M0.copy()
+    M_warm[np.arange(5), np.arange(5) + 5] = 0.3
+    state = ars.init(cfg, M_warm, MASK, jax.random.PRNGKey(0), normalizer_prior=prior)
+    obs = rng.normal(size=(32, 12)).astype(np.float32)
+    np.testing.assert_allclose(_policy(state, cfg, obs), obs @ M_warm.T, rtol=1e-5, atol=1e-5)  # the raw M0 s
+    iteration = ars.make_iteration(cfg, flat)
+    for _ in range(3):
+        new, metrics = iteration(state)
+        assert float(metrics["update_norm"]) == 0.0
+        assert not np.allclose(new.M, state.M) and not np.allclose(new.bias, state.bias)
+        np.testing.assert_allclose(_policy(new, cfg, obs), _policy(state, cfg, obs), rtol=1e-4, atol=1e-4)
+        state = new
+    mean, std = ars.normalizer_mean_std(cfg, state.normalizer)
+    np.testing.assert_allclose(mean, obs_mean, atol=0.05)  # the statistics did move to the data (prior 1 %)
+    np.testing.assert_array_equal(np.asarray(state.M)[~MASK], 0.0)
 
 
 @pytest.mark.parametrize("optimizer", ["sgd", "adam"])
@@ -220,7 +260,7 @@ def test_nan_rollouts_never_reach_m_or_normalizer():
 
 
 def test_all_nan_and_summed_nan_statistics_leave_state_unchanged():
-    def all_nan(m_batch, obs_mean, obs_std, key):
+    def all_nan(m_batch, obs_mean, obs_std, bias, key):
         p = m_batch.shape[0]
         return ars.RolloutResult(returns=jnp.full(p, jnp.nan), lengths=jnp.full(p, jnp.nan),
                                  nan=jnp.ones(p, bool), obs_sum=jnp.full(12, jnp.nan),
@@ -337,9 +377,9 @@ print(json.dumps(out))
 
 
 def test_two_devices_equal_one_device(tmp_path):
-    """The trainer's own arithmetic is replicated, so after one iteration (same returns) M is
-    bitwise equal; XLA may round the rollout's internal observation sums differently when the batch
-    is split, so later iterations agree to float32 rounding."""
+    """The trainer's own arithmetic is replicated; XLA may round the rollout's internal observation
+    sums differently when the batch is split, and those reach M through the normaliser (ars.py, step
+    6), so the states agree to float32 rounding after one iteration and after four."""
     script = tmp_path / "shard.py"
     script.write_text(SHARD_SCRIPT.format(tests=str(REPO / "tests")))
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
@@ -348,11 +388,9 @@ def test_two_devices_equal_one_device(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["devices"] == 2 and out["one_shards"] == 1 and out["two_shards"] == 2
-    leaves = [name for name, _ in jax.tree_util.tree_flatten_with_path(_state())[0]]
-    m_index = [jax.tree_util.keystr(path) for path in leaves].index(".M")
-    assert out["one_1"][m_index] == out["two_1"][m_index]
-    for one, two in zip(out["one_4"], out["two_4"]):
-        np.testing.assert_allclose(np.asarray(one, float), np.asarray(two, float), rtol=1e-5, atol=1e-7)
+    for n in (1, 4):
+        for one, two in zip(out[f"one_{n}"], out[f"two_{n}"]):
+            np.testing.assert_allclose(np.asarray(one, float), np.asarray(two, float), rtol=1e-5, atol=1e-7)
 
 
 def test_rollouts_must_split_evenly():

@@ -217,7 +217,7 @@ def rollout():
 
         def traced(M, mean, std, key):
             traces.append(1)
-            return fn(M, mean, std, key)
+            return fn(M, mean, std, jnp.zeros(policy.ACTION_DIM), key)
 
         jitted = jax.jit(traced)
         M = jnp.broadcast_to(jnp.asarray(policy.hand_tuned("slope", EPISODE_ENV.ctrl)), (P, policy.ACTION_DIM, policy.OBS_DIM))

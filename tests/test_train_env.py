@@ -5,12 +5,13 @@ import json
 import subprocess
 import sys
 
+import jax
 import numpy as np
 import pytest
 
+from mjx_digit import ars, export, policy
 from mjx_digit import env as envlib
-from mjx_digit import export, policy
-from mjx_digit.config import EnvConfig
+from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import model_sha256
 
 
@@ -47,16 +48,19 @@ def test_exported_policy_runs_in_evaluate(trained):
 
 
 def test_warm_start_is_the_hand_tuned_policy():
-    """Under the normaliser prior, M0 * std0 on (s - mean0) plus the shifted offset gives exactly the
-    hand-tuned action, for any observation."""
+    """ars.init's start under the normaliser prior (M0 * std0 on (s - mean0) plus the bias M0 @ mean0),
+    and without normalisation, gives exactly the hand-tuned action, for any observation."""
     for task in policy.TASKS:
         _, M0, mask, info = envlib.make_task(task, "smoke")
-        prior = info["normalizer_prior"]
-        Mn = M0 * prior["std"][None, :]
         offset = info["export_fields"]["action_offset"]
         cfg = envlib.Env(task).ctrl
         s = np.random.default_rng(0).normal(size=(20, policy.OBS_DIM)).astype(np.float32) * 0.1
-        for obs in s:
-            ours = policy.act(Mn, obs, prior["mean"], prior["std"], offset, cfg, np)
-            hand = policy.act(M0, obs, np.zeros(12), np.ones(12), policy.action_offset(task, cfg, EnvConfig().terrain_speed), cfg, np)
-            np.testing.assert_allclose(ours, hand, atol=1e-5)
+        for normalize in (True, False):
+            ars_cfg = ARSConfig(normalize_observations=normalize)
+            state = ars.init(ars_cfg, M0, mask, jax.random.PRNGKey(0), normalizer_prior=info["normalizer_prior"])
+            mean, std = (np.asarray(x) for x in ars.normalizer_mean_std(ars_cfg, state.normalizer))
+            offset_b = offset + np.asarray(cfg.action_scale) * np.asarray(state.bias)
+            for obs in s:
+                ours = policy.act(np.asarray(state.M), obs, mean, std, offset_b, cfg, np)
+                hand = policy.act(M0, obs, np.zeros(12), np.ones(12), policy.action_offset(task, cfg, EnvConfig().terrain_speed), cfg, np)
+                np.testing.assert_allclose(ours, hand, atol=1e-5)
