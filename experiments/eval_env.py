@@ -7,7 +7,9 @@ distribution, initial noise, command schedule and terminations), batched in MJX.
 `survival` is the share of episodes alive at every control step (what the ARS metric `survival_rate`
 measures on the perturbed policies of an iteration); for the command task, `vel_err_mps_mean` is the mean
 over live control steps of |(v_x, v_y) - (v_x^d, v_y^d)| (heading-frame velocity, filtered as the
-controller sees it) and `yaw_err_deg_mean` the mean |e_phi|.
+controller sees it) and `yaw_err_deg_mean` the mean |e_phi|. `obs_mean` / `obs_std` are the statistics of
+the observations of live steps (the order of policy.OBS_NAMES), and `obs_std_prior_over_std` the ARS
+normaliser's prior std over them (under the trainer's std floor).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from mjx_digit import env as envlib
 from mjx_digit import evaluate as evaluate_cli
 from mjx_digit import export, gait, policy, terrain
-from mjx_digit.config import EnvConfig
+from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import put_mjx
 
 
@@ -57,20 +59,27 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
             live = ~s.done
             e_v = jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2])
             e_yaw = jnp.abs(gait.heading_error(s2.command, s2.robot.rpy[2], jnp))
-            return s2, (s2.reward, e_v, e_yaw, live)
+            return s2, (s2.reward, e_v, e_yaw, live, s.obs * live)
 
         s0 = envlib.reset(env, m, key, ter)
-        s, (r, e_v, e_yaw, live) = jax.lax.scan(body, s0, None, length=env.n_control)
+        s, (r, e_v, e_yaw, live, obs) = jax.lax.scan(body, s0, None, length=env.n_control)
         n = jnp.maximum(live.sum(), 1)
         return ((live.sum() == env.n_control) & ~s.nan, r.sum(), (e_v * live).sum() / n, (e_yaw * live).sum() / n,
-                jnp.dot(s.data.qpos[0:2] - s0.data.qpos[0:2], envlib._heading(s.command)), s.nan)
+                jnp.dot(s.data.qpos[0:2] - s0.data.qpos[0:2], envlib._heading(s.command)), s.nan,
+                jnp.where(s.nan, 0.0, live.sum()), jnp.where(s.nan, 0.0, obs.sum(0)), jnp.where(s.nan, 0.0, (obs**2).sum(0)))
 
     t0 = time.perf_counter()
     out = jax.jit(jax.vmap(one, in_axes=(axes, 0, 0)))(mxb, jax.random.split(k_ep, episodes), ters)
-    survived, ret, e_v, e_yaw, dist, nan = (np.asarray(x) for x in jax.device_get(out))
+    survived, ret, e_v, e_yaw, dist, nan, n_obs, obs_sum, obs_sumsq = (np.asarray(x, np.float64) for x in jax.device_get(out))
+    survived, nan = survived.astype(bool), nan.astype(bool)
+    obs_mean = obs_sum.sum(0) / n_obs.sum()
+    obs_std = np.sqrt(np.maximum(obs_sumsq.sum(0) / n_obs.sum() - obs_mean**2, 0.0))
     result = {"task": task, "policy": path, "episodes": episodes, "seed": seed, "seconds": env.env.episode_seconds,
               "survival": float(survived.mean()), "return_mean": float(ret.mean()), "distance_m_mean": float(dist.mean()),
-              "nan_episodes": int(nan.sum()), "wall_s": round(time.perf_counter() - t0, 1), "device": str(jax.devices()[0])}
+              "nan_episodes": int(nan.sum()), "wall_s": round(time.perf_counter() - t0, 1), "device": str(jax.devices()[0]),
+              # statistics of the observations of live steps, beside the ARS normaliser's prior (env.OBS_SCALE_PRIOR)
+              "obs_mean": np.round(obs_mean, 4).tolist(), "obs_std": np.round(obs_std, 4).tolist(),
+              "obs_std_prior_over_std": np.round(envlib.OBS_SCALE_PRIOR / np.maximum(obs_std, ARSConfig().obs_std_floor), 2).tolist()}
     if task == "command":
         result |= {"vel_err_mps_mean": float(e_v.mean()), "yaw_err_deg_mean": float(np.rad2deg(e_yaw.mean()))}
     else:  # per terrain of the training set
