@@ -59,13 +59,16 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
             live = ~s.done
             e_v = jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2])
             e_yaw = jnp.abs(gait.heading_error(s2.command, s2.robot.rpy[2], jnp))
-            return s2, (s2.reward, e_v, e_yaw, live, s.obs * live)
+            along = jnp.dot(s2.data.qpos[0:2], envlib._heading(s2.command))  # episodes start at the origin
+            return s2, (s2.reward, e_v, e_yaw, live, s.obs * live, along)
 
         s0 = envlib.reset(env, m, key, ter)
-        s, (r, e_v, e_yaw, live, obs) = jax.lax.scan(body, s0, None, length=env.n_control)
+        s, (r, e_v, e_yaw, live, obs, along) = jax.lax.scan(body, s0, None, length=env.n_control)
         n = jnp.maximum(live.sum(), 1)
+        # distance at the last live step: a fallen robot is still simulated (and may fly off) after its end
+        last = jnp.max(jnp.where(live, jnp.arange(env.n_control), 0))
         return ((live.sum() == env.n_control) & ~s.nan, r.sum(), (e_v * live).sum() / n, (e_yaw * live).sum() / n,
-                jnp.dot(s.data.qpos[0:2] - s0.data.qpos[0:2], envlib._heading(s.command)), s.nan,
+                along[last] - jnp.dot(s0.data.qpos[0:2], envlib._heading(s0.command)), s.nan,
                 jnp.where(s.nan, 0.0, live.sum()), jnp.where(s.nan, 0.0, obs.sum(0)), jnp.where(s.nan, 0.0, (obs**2).sum(0)))
 
     t0 = time.perf_counter()
