@@ -35,7 +35,7 @@ One iteration j (all of it one compiled function, see :func:`make_iteration`):
    with the statistics; from a hand-tuned warm start that drift alone wrecked the walkers (the running
    statistics of pi_command's own episodes multiply its raw gains by 0.7 to 80 and move x' by about
    3 cm; BENCHMARKS.md, "ARS from a warm start"). Adam's moment estimates (``cfg.optimizer = "adam"``)
-   are not re-expressed; they adapt within a few iterations.
+   stay in the previous coordinates (not re-expressed).
 
 A rollout whose simulator state became NaN (or whose return is not finite) is a failed episode: its
 return is replaced by ``cfg.nan_return`` or, when that is ``None``, by the lowest finite return of the
