@@ -7,7 +7,7 @@ TEST_TIMEOUT ?= 900
 # Extra arguments for the bench and the main job, e.g. `make bench-physics ARGS="--model humanoid 128"`.
 ARGS         ?=
 
-.PHONY: install test bench-physics train video clean
+.PHONY: install test bench-physics train sweep figures video clean
 
 install: $(STAMP)
 
@@ -32,6 +32,23 @@ bench-physics: $(STAMP)
 TRAIN_DEFAULT = --task slope --preset smoke --run-dir runs/make-train-$(shell date -u +%Y%m%dT%H%M%SZ)
 train: $(STAMP)
 	$(PY) -m mjx_digit.train $(or $(ARGS),$(TRAIN_DEFAULT))
+
+# A seed sweep: one training run per seed of SEEDS for TASK (smoke preset on a CPU unless ARGS says
+# otherwise, e.g. ARGS="--preset full --max-minutes 4" on a GPU), then their curves in one SVG.
+TASK      ?= slope
+SEEDS     ?= 0 1 2
+SWEEP_DIR ?= runs/sweep-$(TASK)-$(shell date -u +%Y%m%dT%H%M%SZ)
+sweep: $(STAMP)
+	@set -e; for seed in $(SEEDS); do \
+	  $(PY) -m mjx_digit.train --task $(TASK) --seed $$seed --run-dir $(SWEEP_DIR)/seed$$seed $(ARGS); \
+	done
+	$(PY) experiments/plot_training.py $(foreach seed,$(SEEDS),$(SWEEP_DIR)/seed$(seed)/metrics.csv) --out $(SWEEP_DIR)/curves.svg
+
+# The training curves of the committed policies (README "Trained policies").
+figures:
+	$(PYTHON3) experiments/plot_training.py experiments/results/h200_train_all/slope_metrics.csv \
+	  experiments/results/h200_train_all/stair_metrics.csv experiments/results/h200_train_all/command_metrics.csv \
+	  --out experiments/media/training_h200.svg
 
 # A video of one native MuJoCo episode (README "Videos"); ARGS replaces the default, e.g.
 # `make video ARGS="--policy hand-tuned-stair --terrain stairs:0.4,0.085 --out runs/videos/stairs.mp4"`.
