@@ -24,7 +24,7 @@ import numpy as np
 
 from mjx_digit import env as envlib
 from mjx_digit import evaluate as evaluate_cli
-from mjx_digit import export, gait, policy, terrain
+from mjx_digit import export, policy, terrain
 from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import put_mjx
 
@@ -54,37 +54,27 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
     mxb, axes = (mx, None) if env.ground == "flat" else terrain.batch_model(mx, ters, env.terrain_cfg)
 
     def one(m, key, ter):
-        def body(s, _):
-            s2 = envlib.step(env, m, s, policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp))
-            live = ~s.done
-            e_v = jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2])
-            e_yaw = jnp.abs(gait.heading_error(s2.command, s2.robot.rpy[2], jnp))
-            along = jnp.dot(s2.data.qpos[0:2], envlib._heading(s2.command))  # episodes start at the origin
-            return s2, (s2.reward, e_v, e_yaw, live, s.obs * live, along)
-
-        s0 = envlib.reset(env, m, key, ter)
-        s, (r, e_v, e_yaw, live, obs, along) = jax.lax.scan(body, s0, None, length=env.n_control)
-        n = jnp.maximum(live.sum(), 1)
-        # distance at the last live step: a fallen robot is still simulated (and may fly off) after its end
-        last = jnp.max(jnp.where(live, jnp.arange(env.n_control), 0))
-        return ((live.sum() == env.n_control) & ~s.nan, r.sum(), (e_v * live).sum() / n, (e_yaw * live).sum() / n,
-                along[last] - jnp.dot(s0.data.qpos[0:2], envlib._heading(s0.command)), s.nan,
-                jnp.where(s.nan, 0.0, live.sum()), jnp.where(s.nan, 0.0, obs.sum(0)), jnp.where(s.nan, 0.0, (obs**2).sum(0)))
+        return envlib.episode(env, m, M, mean, std, offset, key, ter)
 
     t0 = time.perf_counter()
     out = jax.jit(jax.vmap(one, in_axes=(axes, 0, 0)))(mxb, jax.random.split(k_ep, episodes), ters)
-    survived, ret, e_v, e_yaw, dist, nan, n_obs, obs_sum, obs_sumsq = (np.asarray(x, np.float64) for x in jax.device_get(out))
-    survived, nan = survived.astype(bool), nan.astype(bool)
-    obs_mean = obs_sum.sum(0) / n_obs.sum()
-    obs_std = np.sqrt(np.maximum(obs_sumsq.sum(0) / n_obs.sum() - obs_mean**2, 0.0))
+    st = envlib.EpisodeStats(*(np.asarray(x, np.float64) for x in jax.device_get(out)))
+    nan = st.nan.astype(bool)
+    survived = (st.length == env.n_control) & ~nan
+    n_obs = np.where(nan, 0.0, st.obs_count).sum()  # a NaN episode's statistics are left out, as in training
+    obs_mean = np.where(nan[:, None], 0.0, st.obs_sum).sum(0) / n_obs
+    obs_std = np.sqrt(np.maximum(np.where(nan[:, None], 0.0, st.obs_sumsq).sum(0) / n_obs - obs_mean**2, 0.0))
     result = {"task": task, "policy": path, "episodes": episodes, "seed": seed, "seconds": env.env.episode_seconds,
-              "survival": float(survived.mean()), "return_mean": float(ret.mean()), "distance_m_mean": float(dist.mean()),
+              "survival": float(survived.mean()), "return_mean": float(st.ret.mean()),
+              "distance_m_mean": float(st.distance.mean()),
               "nan_episodes": int(nan.sum()), "wall_s": round(time.perf_counter() - t0, 1), "device": str(jax.devices()[0]),
               # statistics of the observations of live steps, beside the ARS normaliser's prior (env.OBS_SCALE_PRIOR)
               "obs_mean": np.round(obs_mean, 4).tolist(), "obs_std": np.round(obs_std, 4).tolist(),
               "obs_std_prior_over_std": np.round(envlib.OBS_SCALE_PRIOR / np.maximum(obs_std, ARSConfig().obs_std_floor), 2).tolist()}
-    if task == "command":
-        result |= {"vel_err_mps_mean": float(e_v.mean()), "yaw_err_deg_mean": float(np.rad2deg(e_yaw.mean()))}
+    if task == "command":  # per episode over its live steps, then over the episodes
+        live = np.maximum(st.length, 1.0)
+        result |= {"vel_err_mps_mean": float((st.vel_err_sum / live).mean()),
+                   "yaw_err_deg_mean": float(np.rad2deg((st.yaw_err_sum / live).mean()))}
     else:  # per terrain of the training set
         values = np.asarray(ters.params)[:, 1]
         result["survival_by_terrain"] = {f"{v:g}": float(survived[values == v].mean()) for v in np.unique(values)}

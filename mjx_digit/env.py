@@ -174,13 +174,18 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
 
 
 class EpisodeStats(NamedTuple):
+    """What one episode returns: the ARS rollout's needs (return, length, NaN, observation sums) and the
+    evaluation's (distance, tracking errors); sums over live control steps."""
+
     ret: object  # () return
     length: object  # () control steps survived
     nan: object  # () bool
     obs_sum: object  # (12,)
     obs_sumsq: object  # (12,)
     obs_count: object  # ()
-    x: object  # () distance walked along x (m)
+    distance: object  # () m along the commanded heading at the last live step (a fallen robot is simulated on)
+    vel_err_sum: object  # () sum of |(v_x, v_y) - (v_x^d, v_y^d)| (heading frame, as the controller filters it)
+    yaw_err_sum: object  # () sum of |e_phi| (rad)
 
 
 def episode(env: Env, mx, M, mean, std, offset, key, ter) -> EpisodeStats:
@@ -191,14 +196,18 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter) -> EpisodeStats:
         live = ~s.done
         a = policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp)
         w = live.astype(jnp.float32)
-        acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w)
         s2 = step(env, mx, s, a)
-        return (s2, acc), (s2.reward, live)
+        along = jnp.dot(s2.data.qpos[0:2] - s0.data.qpos[0:2], _heading(s2.command))
+        e_v = jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2])
+        e_yaw = jnp.abs(gait.heading_error(s2.command, s2.robot.rpy[2], jnp))
+        acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w, jnp.where(live, along, acc[3]),
+               acc[4] + w * e_v, acc[5] + w * e_yaw)
+        return (s2, acc), s2.reward
 
     s0 = reset(env, mx, key, ter)
-    zeros = jnp.zeros(policy.OBS_DIM)
-    (s, acc), (rewards, live) = jax.lax.scan(body, (s0, (zeros, zeros, jnp.asarray(0.0))), None, length=env.n_control)
-    return EpisodeStats(rewards.sum(), live.sum().astype(jnp.float32), s.nan, acc[0], acc[1], acc[2], s.data.qpos[0] - s0.data.qpos[0])
+    zeros, zero = jnp.zeros(policy.OBS_DIM), jnp.asarray(0.0)
+    (s, acc), rewards = jax.lax.scan(body, (s0, (zeros, zeros, zero, zero, zero, zero)), None, length=env.n_control)
+    return EpisodeStats(rewards.sum(), acc[2], s.nan, *acc[0:2], acc[2], *acc[3:])
 
 
 def make_rollout_fn(env: Env, offset):

@@ -257,6 +257,29 @@ def test_hand_tuned_batch_survives_with_positive_returns(two_rollouts):
     np.testing.assert_allclose(res.obs_sum[:, 11], n * CFG.terrain_speed, rtol=1e-5)
 
 
+@pytest.mark.timeout(900)
+def test_episode_reports_distance_and_tracking_of_the_command_walker():
+    """env.episode's evaluation sums (eval_env reads them): the hand-tuned command walker, 1.5 s on flat
+    ground from rest under its first command (v_x^d <= 0.2 m/s), moves at most walking distance and
+    tracks the command within a few tenths of m/s."""
+    env = E.Env("command", env=EnvConfig(episode_seconds=1.5))
+    mx = put_mjx(env.mj_model())
+    ters = terrain.sample(jax.random.PRNGKey(0), E.TASK_TERRAIN["command"], 2, env.terrain_cfg)
+    M = jnp.asarray(policy.hand_tuned("command", env.ctrl))
+    offset = jnp.asarray(policy.action_offset("command", env.ctrl, CFG.terrain_speed))
+    zeros, ones = jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM)
+    run = jax.jit(jax.vmap(lambda k, t: E.episode(env, mx, M, zeros, ones, offset, k, t)))
+    st = jax.device_get(run(jax.random.split(jax.random.PRNGKey(3), 2), ters))
+    n = env.n_control
+    np.testing.assert_array_equal(st.length, n)
+    np.testing.assert_array_equal(st.obs_count, st.length)
+    assert not np.any(st.nan)
+    # (measured: -0.14 and -0.06 m, a small drift backwards from standing under these slow commands)
+    assert np.all(np.abs(st.distance) < 0.2 * 1.5 + 0.2) and st.distance[0] != st.distance[1], st.distance
+    assert np.all(st.vel_err_sum / n < 0.4) and np.all(st.vel_err_sum > 0), st.vel_err_sum / n
+    assert np.all(np.rad2deg(st.yaw_err_sum / n) < 5.0), np.rad2deg(st.yaw_err_sum / n)
+
+
 def _angles(hfields):
     """The training slope (deg) each member's heightfield carries (exactly one must match)."""
     cfg = EPISODE_ENV.terrain_cfg
