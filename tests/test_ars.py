@@ -371,15 +371,17 @@ for name, devices in (("one", jax.devices()[:1]), ("two", jax.devices())):
     for it in range(1, 5):
         state, metrics = step(state)
         out[f"{{name}}_{{it}}"] = [np.asarray(x).tolist() for x in jax.tree.leaves(state)]
+        out[f"{{name}}_{{it}}_metrics"] = {{k: float(v) for k, v in metrics.items()}}
     out[name + "_shards"] = len(state.M.sharding.device_set)
 print(json.dumps(out))
 """
 
 
 def test_two_devices_equal_one_device(tmp_path):
-    """The trainer's own arithmetic is replicated; XLA may round the rollout's internal observation
-    sums differently when the batch is split, and those reach M through the normaliser (ars.py, step
-    6), so the states agree to float32 rounding after one iteration and after four."""
+    """The trainer's own arithmetic is replicated, so the first iteration's ARS step (same returns) is
+    bitwise the same; XLA may round the rollout's internal observation sums differently when the batch
+    is split, and those reach M through the normaliser (ars.py, step 6), so the states agree to float32
+    rounding after one iteration and after four."""
     script = tmp_path / "shard.py"
     script.write_text(SHARD_SCRIPT.format(tests=str(REPO / "tests")))
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
@@ -388,6 +390,8 @@ def test_two_devices_equal_one_device(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["devices"] == 2 and out["one_shards"] == 1 and out["two_shards"] == 2
+    for key in ("return_mean", "sigma_r", "update_norm"):
+        assert out["one_1_metrics"][key] == out["two_1_metrics"][key], key
     for n in (1, 4):
         for one, two in zip(out[f"one_{n}"], out[f"two_{n}"]):
             np.testing.assert_allclose(np.asarray(one, float), np.asarray(two, float), rtol=1e-5, atol=1e-7)
