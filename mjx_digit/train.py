@@ -140,7 +140,11 @@ def run_training(
                               "pass resume=True (--resume) or use a new run directory")
         if latest is not None:
             abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, state)
-            state = manager.restore(latest, args=ocp.args.StandardRestore(abstract))
+            try:
+                state = manager.restore(latest, args=ocp.args.StandardRestore(abstract))
+            except ValueError as error:  # orbax: the saved tree is not this trainer's state
+                raise RunDirError(f"{run_dir}: the checkpoint of iteration {latest} does not hold this trainer's "
+                                  f"state (written by another version of mjx_digit?): {str(error)[:400]}") from error
         with open(config_path, "w") as f:
             json.dump(record, f, indent=2)
         start = int(state.iteration)

@@ -306,6 +306,20 @@ def test_run_training_writes_the_run(tmp_path):
                      run_info={"task": "toy"})
 
 
+def test_resume_refuses_a_checkpoint_of_another_state(tmp_path):
+    """A checkpoint whose tree is not this trainer's ARSState (an older version's, say) is named, not
+    restored into garbage."""
+    import orbax.checkpoint as ocp
+
+    manager = ocp.CheckpointManager(str(tmp_path / "checkpoints"), options=ocp.CheckpointManagerOptions(create=True))
+    old = {"M": np.zeros((5, 12), np.float32), "iteration": np.int32(4)}  # no bias, normaliser, ...
+    manager.save(4, args=ocp.args.StandardSave(old))
+    manager.wait_until_finished()
+    manager.close()
+    with pytest.raises(RunDirError, match="checkpoint of iteration 4 does not hold this trainer's state"):
+        run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), resume=True)
+
+
 KILL_SCRIPT = """
 import os, sys, time
 os.environ["JAX_PLATFORMS"] = "cpu"
