@@ -207,7 +207,8 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter) -> EpisodeStats:
     s0 = reset(env, mx, key, ter)
     zeros, zero = jnp.zeros(policy.OBS_DIM), jnp.asarray(0.0)
     (s, acc), rewards = jax.lax.scan(body, (s0, (zeros, zeros, zero, zero, zero, zero)), None, length=env.n_control)
-    return EpisodeStats(rewards.sum(), acc[2], s.nan, *acc[0:2], acc[2], *acc[3:])
+    obs_sum, obs_sumsq, live_steps, distance, vel_err_sum, yaw_err_sum = acc
+    return EpisodeStats(rewards.sum(), live_steps, s.nan, obs_sum, obs_sumsq, live_steps, distance, vel_err_sum, yaw_err_sum)
 
 
 def make_rollout_fn(env: Env, offset):
