@@ -62,7 +62,7 @@ case "$stage" in
       done
     done
     wait
-    cat "$runs"/eval_*.json > "$OUT/eval.jsonl"
+    cat "$runs"/eval_*.json | grep "^{" > "$OUT/eval.jsonl"  # the JSON lines, without import warnings
     ;;
   *)
     echo "unknown stage $stage: expected bench, train TASK... or train-all" >&2
