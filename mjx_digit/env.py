@@ -219,7 +219,7 @@ def make_rollout_fn(env: Env, offset):
 
     def rollout_fn(M_batch, mean, std, bias, key):
         P = M_batch.shape[0]
-        member_offset = offset + jnp.asarray(env.ctrl.action_scale) * bias  # policy.act's a = offset + scale (M s_norm + bias)
+        member_offset = policy.offset_with_bias(offset, jnp.asarray(env.ctrl.action_scale), bias)
         half = P // 2
         k_ter, k_ep = jax.random.split(key)
         ters = terrain.sample(k_ter, TASK_TERRAIN[env.task], half, env.terrain_cfg)

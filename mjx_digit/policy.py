@@ -101,6 +101,13 @@ def action_offset(task: str, cfg: ControlConfig, terrain_speed: float) -> np.nda
     return np.array([ell0, 0.0, -0.03, 0.0, 0.0], dtype=np.float32)
 
 
+def offset_with_bias(offset, action_scale, bias):
+    """The action offset that makes ``act`` run ARS's policy ``M s_norm + bias`` (bias in M's output
+    units, ars.ARSState.bias): ``offset + action_scale * bias``. The trainer's rollouts and its export
+    both use it, so the exported policy is the one that was trained."""
+    return offset + action_scale * bias
+
+
 def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
     """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped."""
     a = offset + xp.asarray(cfg.action_scale) * (M @ ((obs - mean) / std))

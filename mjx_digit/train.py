@@ -26,7 +26,7 @@ import numpy as np
 
 from mjx_digit import ars
 from mjx_digit.config import ARSConfig
-from mjx_digit.policy import TASKS
+from mjx_digit.policy import TASKS, offset_with_bias
 PRESETS: dict[str, dict[str, Any]] = {
     "full": {},  # ARSConfig's defaults: 64 directions x 8 episodes = 1 024 rollouts per iteration
     # A few minutes on 2 CPU cores: what the README's first command runs.
@@ -286,8 +286,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with open(os.path.join(run_dir, "config.json")) as f:
             config_json = f.read()
         extras = dict(extra_info["export_fields"])
-        # ARS's policy is M s_norm + bias; the exported one folds the bias into the action offset
-        extras["action_offset"] = extras["action_offset"] + extras["action_scale"] * np.asarray(state.bias)
+        extras["action_offset"] = offset_with_bias(extras["action_offset"], extras["action_scale"],
+                                                   np.asarray(state.bias))
         export_policy(policy_path, M=np.asarray(state.M), mask=np.asarray(state.mask),
                       obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
                       config_json=config_json, model_hash=extra_info["model_sha256"], extras=extras)
