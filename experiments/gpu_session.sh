@@ -24,12 +24,15 @@ case "$stage" in
   train|train-all)
     # `train TASK...` (train-all: the three tasks): one process per task, side by side, so their
     # compilations overlap on the host's cores and one call pays one machine start; each takes at most
-    # 30 % of the GPU's memory. The run directories stay outside $OUT (their TensorBoard and checkpoint
+    # 30 % of the GPU's memory (75 % when alone). The run directories stay outside $OUT (their TensorBoard and checkpoint
     # files would exceed what comes back); each task's metrics.csv and policy.npz (exported at every
     # checkpoint) are copied out as they are written, so a call cut short still returns them.
     tasks=${*:2}
     [ "$stage" = train-all ] && tasks="slope stair command"
     [ -n "$tasks" ] || { echo "usage: gpu_session.sh train slope|stair|command [...]" >&2; exit 2; }
+    set -- $tasks
+    mem_fraction=0.3  # several trainings share the card; one alone may take most of it
+    [ $# -eq 1 ] && mem_fraction=0.75
     runs=${RUNS:-/tmp/runs}
     mkdir -p "$runs"
     copy_out() {
@@ -40,7 +43,7 @@ case "$stage" in
       done
     }
     for task in $tasks; do
-      XLA_PYTHON_CLIENT_MEM_FRACTION=0.3 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task "$task" \
+      XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task "$task" \
         --preset "${PRESET:-full}" --iterations 300 --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" \
         --run-dir "$runs/$task" > "$runs/$task.log" 2>&1 &
     done
