@@ -24,9 +24,10 @@ case "$stage" in
   train|train-all)
     # `train TASK...` (train-all: the three tasks): one process per task, side by side, so their
     # compilations overlap on the host's cores and one call pays one machine start; each takes at most
-    # 30 % of the GPU's memory (75 % when alone). The run directories stay outside $OUT (their TensorBoard and checkpoint
-    # files would exceed what comes back); each task's metrics.csv and policy.npz (exported at every
-    # checkpoint) are copied out as they are written, so a call cut short still returns them.
+    # 30 % of the GPU's memory (75 % when alone). The run directories stay outside $OUT (their
+    # TensorBoard and checkpoint files would exceed what comes back); each task's metrics.csv and
+    # policy.npz (exported at every checkpoint) are copied out as they are written, so a call cut short
+    # still returns them.
     tasks=${*:2}
     [ "$stage" = train-all ] && tasks="slope stair command"
     [ -n "$tasks" ] || { echo "usage: gpu_session.sh train slope|stair|command [...]" >&2; exit 2; }

@@ -252,6 +252,8 @@ def obs_mean_prior(task: str, env_cfg: EnvConfig) -> np.ndarray:
     v = np.mean(env_cfg.command_vx_range) if task == "command" else env_cfg.terrain_speed
     mean[policy.OBS_NAMES.index("v_x_d")] = v
     return mean
+
+
 NORMALIZER_PRIOR_COUNT = 2.0e6  # about two iterations of the full preset
 
 
