@@ -14,7 +14,7 @@ OUT=${OUT:-runs/gpu}
 mkdir -p "$OUT"
 stage=${1:?usage: gpu_session.sh bench | train TASK... | train-all}
 nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | tee "$OUT/card.txt"
-date -u
+date -u | tee -a "$OUT/card.txt"
 case "$stage" in
   bench)
     python3 experiments/bench_controller.py 1024 --task slope --seconds 2 2>&1 | grep -v -i warp | tee "$OUT/bench_controller.jsonl"
@@ -53,6 +53,7 @@ case "$stage" in
       copy_out
     done
     wait
+    echo "trainings ended $(date -u)" | tee -a "$OUT/card.txt"  # with the start above: the processes' wall-clock
     copy_out
     for task in $tasks; do
       { echo "== $task"; grep -E "^it " "$runs/$task.log" | tail -n 3; tail -n 3 "$runs/$task.log"; } | tee -a "$OUT/card.txt"
