@@ -13,7 +13,7 @@
 set -uo pipefail
 OUT=${OUT:-runs/gpu}
 mkdir -p "$OUT"
-stage=${1:?usage: gpu_session.sh bench | train TASK... | train-all}
+stage=${1:?usage: gpu_session.sh bench | train TASK[@SEED]... | train-all}
 nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | tee "$OUT/card.txt"
 date -u | tee -a "$OUT/card.txt"
 case "$stage" in
@@ -79,7 +79,7 @@ case "$stage" in
     cat "$runs"/eval_*.json | grep "^{" > "$OUT/eval.jsonl"  # the JSON lines, without import warnings
     ;;
   *)
-    echo "unknown stage $stage: expected bench, train TASK... or train-all" >&2
+    echo "unknown stage $stage: expected bench, train TASK[@SEED]... or train-all" >&2
     exit 2
     ;;
 esac
