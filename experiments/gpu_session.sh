@@ -42,8 +42,9 @@ case "$stage" in
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     copy_out() {
       for spec in $specs; do
+        name=$(name_of "$spec")
         for f in metrics.csv policy.npz; do
-          [ -f "$runs/$(name_of "$spec")/$f" ] && cp "$runs/$(name_of "$spec")/$f" "$OUT/$(name_of "$spec")_$f"
+          [ -f "$runs/$name/$f" ] && cp "$runs/$name/$f" "$OUT/${name}_$f"
         done
       done
     }
@@ -62,7 +63,8 @@ case "$stage" in
     echo "trainings ended $(date -u)" | tee -a "$OUT/card.txt"  # with the start above: the processes' wall-clock
     copy_out
     for spec in $specs; do
-      { echo "== $(name_of "$spec")"; tail -n 4 "$runs/$(name_of "$spec").log"; } | tee -a "$OUT/card.txt"
+      name=$(name_of "$spec")
+      { echo "== $name"; tail -n 4 "$runs/$name.log"; } | tee -a "$OUT/card.txt"
     done
     # Each task's hand-tuned start and every trained policy on the same ${EVAL_EPISODES:-256} unperturbed
     # episodes of the training environment, all side by side, into one file (what comes back is few files)
