@@ -1,6 +1,7 @@
 """The trainer on the real environment: `python -m mjx_digit.train` runs, exports a policy that loads
 without JAX and that `evaluate` runs; the hand-tuned start is what the first iteration executes."""
 
+import csv
 import json
 import subprocess
 import sys
@@ -15,14 +16,18 @@ from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import model_sha256
 
 
+def _train(run_dir):
+    cmd = [sys.executable, "-m", "mjx_digit.train", "--task", "command", "--preset", "smoke", "--iterations", "2",
+           "--episode-seconds", "0.24", "--seed", "5", "--run-dir", str(run_dir)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return r.stdout
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("train") / "run"
-    cmd = [sys.executable, "-m", "mjx_digit.train", "--task", "command", "--preset", "smoke", "--iterations", "2",
-           "--episode-seconds", "0.24", "--run-dir", str(run_dir)]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
-    assert r.returncode == 0, r.stderr[-3000:]
-    return run_dir, r.stdout
+    return run_dir, _train(run_dir)
 
 
 @pytest.mark.timeout(1600)
@@ -36,6 +41,25 @@ def test_train_cli_runs_and_exports(trained):
     assert not np.any(pol.M[~pol.mask])
     saved = json.loads(pol.config)
     assert saved["run"]["task"] == "command"
+
+
+@pytest.mark.timeout(1600)
+def test_same_seed_trains_the_same_policy(trained, tmp_path):
+    """A second process with the same seed (its XLA programs from the persistent compilation cache where
+    the first one left them) writes the same metrics, timings aside, and exports the same M."""
+    run_dir, _ = trained
+    _train(tmp_path / "again")
+
+    def rows(d):
+        with open(d / "metrics.csv") as f:
+            return [{k: v for k, v in r.items() if k not in ("iteration_s", "env_steps_per_s")} for r in csv.DictReader(f)]
+
+    assert rows(tmp_path / "again") == rows(run_dir)
+    first, again = (export.load_policy(str(d / "policy.npz")) for d in (run_dir, tmp_path / "again"))
+    np.testing.assert_array_equal(again.M, first.M)
+    np.testing.assert_array_equal(again.obs_mean, first.obs_mean)
+    np.testing.assert_array_equal(again.obs_std, first.obs_std)
+    assert all(float(r["update_norm"]) > 0 for r in rows(run_dir))  # both iterations moved M
 
 
 @pytest.mark.timeout(600)
