@@ -88,6 +88,7 @@ case "$stage" in
     # run (experiments/results/h100_slope) is the third: on an H100 all three should agree row by row.
     runs=${RUNS:-/tmp/runs}
     mkdir -p "$runs"
+    rm -rf "$runs/slope_a" "$runs/slope_b"  # fresh runs: an old one would be refused, not compared
     for name in slope_a slope_b; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.45 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task slope \
         --seed 0 --preset "${PRESET:-full}" --iterations "${ITERATIONS:-3}" --checkpoint-every 5 \
