@@ -34,8 +34,10 @@ One iteration j (all of it one compiled function, see :func:`make_iteration`):
    which keeps ``M (s - mu) / sigma + c`` the same function of ``s``. Plain V2 lets the policy drift
    with the statistics; from a hand-tuned warm start that drift alone wrecked the walkers (the running
    statistics of pi_command's own episodes multiply its raw gains by 0.7 to 80 and move x' by about
-   3 cm; BENCHMARKS.md, "ARS from a warm start"). Adam's moment estimates (``cfg.optimizer = "adam"``)
-   stay in the previous coordinates (not re-expressed).
+   3 cm; BENCHMARKS.md, "ARS from a warm start"). With ``cfg.optimizer = "adam"`` the moment
+   estimates follow too: in the new coordinates the return's gradient with respect to M is the old one
+   divided by ``s = sigma_{j+1} / sigma_j`` column by column, so Adam's first moment becomes ``mu / s``
+   and its second ``nu / s^2`` (:func:`reexpress_moments`).
 
 A rollout whose simulator state became NaN (or whose return is not finite) is a failed episode: its
 return is replaced by ``cfg.nan_return`` or, when that is ``None``, by the lowest finite return of the
@@ -128,6 +130,18 @@ _OPTIMIZERS = {"sgd": optax.sgd, "adam": optax.adam}  # the names ARSConfig.opti
 def make_optimizer(cfg: ARSConfig) -> optax.GradientTransformation:
     """The optax transformation that applies the ARS step: SGD (plain ARS) or Adam."""
     return _OPTIMIZERS[cfg.optimizer](cfg.step_size)
+
+
+def reexpress_moments(opt_state: optax.OptState, scale: jax.Array) -> optax.OptState:
+    """Step 6 for Adam's moments: ``mu / scale`` and ``nu / scale^2`` for a change of coordinates
+    ``M -> M diag(scale)``; every other optimiser state (SGD's is empty) is returned unchanged."""
+
+    def move(s):
+        if isinstance(s, optax.ScaleByAdamState):
+            return s._replace(mu=s.mu / scale[None, :], nu=s.nu / jnp.square(scale)[None, :])
+        return s
+
+    return jax.tree.map(move, opt_state, is_leaf=lambda s: isinstance(s, optax.ScaleByAdamState))
 
 
 def _check_matrix(name: str, value, dtype) -> np.ndarray:
@@ -347,8 +361,10 @@ def make_iteration(
         normalizer = jax.tree.map(lambda new, old: jnp.where(stats_ok, new, old),
                                   merged, state.normalizer)
         next_mean, next_std = normalizer_mean_std(cfg, normalizer)
-        moved_m = new_m * (next_std / obs_std)[None, :]  # step 6: the same policy in the new coordinates
+        scale = next_std / obs_std
+        moved_m = new_m * scale[None, :]  # step 6: the same policy in the new coordinates
         bias = state.bias + new_m @ ((next_mean - obs_mean) / obs_std)
+        opt_state = reexpress_moments(opt_state, scale)
 
         lengths = result.lengths.astype(jnp.float32)
         survived = (lengths >= cfg.episode_steps) & ~failed

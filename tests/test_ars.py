@@ -23,6 +23,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optax
 import pytest
 
 from mjx_digit import ars
@@ -224,6 +225,47 @@ def test_normaliser_moves_keep_the_policy():
     mean, std = ars.normalizer_mean_std(cfg, state.normalizer)
     np.testing.assert_allclose(mean, obs_mean, atol=0.05)  # the statistics did move to the data (prior 1 %)
     np.testing.assert_array_equal(np.asarray(state.M)[~MASK], 0.0)
+
+
+def test_adam_moments_follow_the_coordinates():
+    """Gradients g1 in the old coordinates, then a change M -> M diag(s), then g2 in the new ones: the
+    re-expressed moments are those of an Adam that had seen g1 / s and g2 in the new coordinates."""
+    rng = np.random.default_rng(4)
+    g1, g2 = (jnp.asarray(rng.normal(size=(5, 12)), jnp.float32) for _ in range(2))
+    s = jnp.asarray(rng.uniform(0.2, 5.0, 12), jnp.float32)
+    adam = optax.adam(0.03)
+    M = jnp.zeros((5, 12))
+    _, moved = adam.update(g1, adam.init(M), M)
+    _, moved = adam.update(g2, ars.reexpress_moments(moved, s), M)
+    _, direct = adam.update(g1 / s, adam.init(M), M)
+    _, direct = adam.update(g2, direct, M)
+    for got, want in zip(jax.tree.leaves(moved), jax.tree.leaves(direct)):
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-7)
+    sgd = optax.sgd(0.03).init(M)
+    assert jax.tree.structure(ars.reexpress_moments(sgd, s)) == jax.tree.structure(sgd)
+
+
+def test_adam_moments_move_with_the_normaliser():
+    """In the trainer: an iteration whose ARS gradient estimate is zero but whose statistics move decays
+    Adam's moments and re-expresses them by the normaliser's std ratio."""
+    cfg = dataclasses.replace(TOY_CFG, optimizer="adam")
+    state, _ = ars.make_iteration(cfg, toy_rollout)(_state(cfg))
+    mu, nu = state.opt_state[0].mu, state.opt_state[0].nu
+    assert float(jnp.abs(mu).max()) > 0
+    mean, std = ars.normalizer_mean_std(cfg, state.normalizer)
+
+    def flat(m_batch, mean_, std_, bias, key):  # equal returns, observations far from the statistics
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.ones(p), lengths=jnp.ones(p), nan=jnp.zeros(p, bool),
+                                 obs_sum=jnp.full((p, 12), 3.0) * 100.0, obs_sumsq=jnp.full((p, 12), 25.0) * 100.0,
+                                 obs_count=jnp.full(p, 100.0))
+
+    new, _ = ars.make_iteration(cfg, flat)(state)  # M still moves: Adam's momentum
+    _, new_std = ars.normalizer_mean_std(cfg, new.normalizer)
+    s = np.asarray(new_std / std)
+    assert not np.allclose(s, 1.0)
+    np.testing.assert_allclose(new.opt_state[0].mu, 0.9 * np.asarray(mu) / s, rtol=1e-5, atol=1e-8)
+    np.testing.assert_allclose(new.opt_state[0].nu, 0.999 * np.asarray(nu) / s**2, rtol=1e-5, atol=1e-12)
 
 
 @pytest.mark.parametrize("optimizer", ["sgd", "adam"])
