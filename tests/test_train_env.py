@@ -1,5 +1,6 @@
 """The trainer on the real environment: `python -m mjx_digit.train` runs, exports a policy that loads
-without JAX and that `evaluate` runs; the hand-tuned start is what the first iteration executes."""
+without JAX and that `evaluate` runs; the same seed trains the same policy; the hand-tuned start is what the
+first iteration executes."""
 
 import csv
 import json
@@ -45,8 +46,8 @@ def test_train_cli_runs_and_exports(trained):
 
 @pytest.mark.timeout(1600)
 def test_same_seed_trains_the_same_policy(trained, tmp_path):
-    """A second process with the same seed (its XLA programs from the persistent compilation cache where
-    the first one left them) writes the same metrics, timings aside, and exports the same M."""
+    """A second process with the same seed writes the same metrics, timings aside, and exports the same
+    M and normaliser."""
     run_dir, _ = trained
     _train(tmp_path / "again")
 
