@@ -191,6 +191,20 @@ def test_update_is_the_v2t_formula():
     np.testing.assert_allclose(metrics["update_norm"], np.linalg.norm(expected - M0), rtol=1e-5)
 
 
+def _flat_rollout(obs_mean, obs_std):
+    """A rollout_fn with equal returns for every rollout (so the ARS gradient estimate is zero) whose 100
+    observations per rollout have mean `obs_mean` and std `obs_std`: only the normaliser moves."""
+
+    def rollout(m_batch, mean, std, bias, key):
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.ones(p), lengths=jnp.ones(p), nan=jnp.zeros(p, bool),
+                                 obs_sum=jnp.broadcast_to(obs_mean, (p, 12)) * 100.0,
+                                 obs_sumsq=jnp.broadcast_to(obs_mean**2 + obs_std**2, (p, 12)) * 100.0,
+                                 obs_count=jnp.full(p, 100.0))
+
+    return rollout
+
+
 def _policy(state, cfg, obs):
     mean, std = ars.normalizer_mean_std(cfg, state.normalizer)
     return (np.asarray(state.M) @ ((obs - np.asarray(mean)) / np.asarray(std)).T).T + np.asarray(state.bias)
@@ -202,20 +216,14 @@ def test_normaliser_moves_keep_the_policy():
     rng = np.random.default_rng(2)
     obs_mean, obs_std = rng.normal(size=12).astype(np.float32), rng.uniform(0.2, 3.0, 12).astype(np.float32)
 
-    def flat(m_batch, mean, std, bias, key):  # equal returns: the ARS step is zero
-        p = m_batch.shape[0]
-        return ars.RolloutResult(returns=jnp.ones(p), lengths=jnp.ones(p), nan=jnp.zeros(p, bool),
-                                 obs_sum=jnp.broadcast_to(obs_mean, (p, 12)) * 100.0,
-                                 obs_sumsq=jnp.broadcast_to(obs_mean**2 + obs_std**2, (p, 12)) * 100.0,
-                                 obs_count=jnp.full(p, 100.0))
-
+    flat = _flat_rollout(obs_mean, obs_std)
     prior = {"count": 50.0, "mean": np.linspace(0.0, 0.5, 12), "std": np.full(12, 0.5)}
     M_warm = M0.copy()
     M_warm[np.arange(5), np.arange(5) + 5] = 0.3
     state = ars.init(cfg, M_warm, MASK, jax.random.PRNGKey(0), normalizer_prior=prior)
     obs = rng.normal(size=(32, 12)).astype(np.float32)
     np.testing.assert_allclose(_policy(state, cfg, obs), obs @ M_warm.T, rtol=1e-5, atol=1e-5)  # the raw M0 s
-    iteration = ars.make_iteration(cfg, flat)
+    iteration = ars.make_iteration(cfg, flat)  # equal returns: the ARS step is zero
     for _ in range(3):
         new, metrics = iteration(state)
         assert float(metrics["update_norm"]) == 0.0
@@ -254,12 +262,7 @@ def test_adam_moments_move_with_the_normaliser():
     assert float(jnp.abs(mu).max()) > 0
     mean, std = ars.normalizer_mean_std(cfg, state.normalizer)
 
-    def flat(m_batch, mean_, std_, bias, key):  # equal returns, observations far from the statistics
-        p = m_batch.shape[0]
-        return ars.RolloutResult(returns=jnp.ones(p), lengths=jnp.ones(p), nan=jnp.zeros(p, bool),
-                                 obs_sum=jnp.full((p, 12), 3.0) * 100.0, obs_sumsq=jnp.full((p, 12), 25.0) * 100.0,
-                                 obs_count=jnp.full(p, 100.0))
-
+    flat = _flat_rollout(np.full(12, 3.0, np.float32), np.full(12, 4.0, np.float32))  # far from the statistics
     new, _ = ars.make_iteration(cfg, flat)(state)  # M still moves: Adam's momentum
     _, new_std = ars.normalizer_mean_std(cfg, new.normalizer)
     s = np.asarray(new_std / std)

@@ -4,6 +4,7 @@ first iteration executes."""
 
 import csv
 import json
+import pathlib
 import subprocess
 import sys
 
@@ -15,6 +16,8 @@ from mjx_digit import ars, export, policy
 from mjx_digit import env as envlib
 from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import model_sha256
+
+COMPARE = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "compare_metrics.py"
 
 
 def _train(run_dir):
@@ -50,17 +53,15 @@ def test_same_seed_trains_the_same_policy(trained, tmp_path):
     M and normaliser."""
     run_dir, _ = trained
     _train(tmp_path / "again")
-
-    def rows(d):
-        with open(d / "metrics.csv") as f:
-            return [{k: v for k, v in r.items() if k not in ("iteration_s", "env_steps_per_s")} for r in csv.DictReader(f)]
-
-    assert rows(tmp_path / "again") == rows(run_dir)
+    compared = subprocess.run([sys.executable, str(COMPARE), str(run_dir / "metrics.csv"), str(tmp_path / "again" / "metrics.csv")],
+                              capture_output=True, text=True)
+    assert compared.returncode == 0 and "2 iterations compared: all identical" in compared.stdout, compared.stdout
     first, again = (export.load_policy(str(d / "policy.npz")) for d in (run_dir, tmp_path / "again"))
     np.testing.assert_array_equal(again.M, first.M)
     np.testing.assert_array_equal(again.obs_mean, first.obs_mean)
     np.testing.assert_array_equal(again.obs_std, first.obs_std)
-    assert all(float(r["update_norm"]) > 0 for r in rows(run_dir))  # both iterations moved M
+    with open(run_dir / "metrics.csv") as f:
+        assert all(float(r["update_norm"]) > 0 for r in csv.DictReader(f))  # both iterations moved M
 
 
 @pytest.mark.timeout(600)
