@@ -16,7 +16,9 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
-from mujoco import mjx
+from mjx_digit.model import mjx as _mjx_module
+
+mjx = _mjx_module()
 
 from mjx_digit import env as envlib
 from mjx_digit import policy, rollout, terrain

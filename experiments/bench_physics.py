@@ -29,7 +29,9 @@ import time
 import jax
 import jax.numpy as jnp
 import mujoco
-from mujoco import mjx
+from mjx_digit.model import mjx as _mjx_module
+
+mjx = _mjx_module()
 
 GPU_BATCHES = (1024, 4096, 16384)
 CPU_BATCHES = (64,)

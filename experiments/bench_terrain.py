@@ -2,7 +2,9 @@
 resolutions vs plane + stair boxes. CPU, batch B, timestep 0.004, iterations 4 / ls 8, jit(vmap(scan))."""
 import sys, time, json, dataclasses
 import jax, jax.numpy as jnp, numpy as np, mujoco
-from mujoco import mjx
+from mjx_digit.model import mjx as _mjx_module
+
+mjx = _mjx_module()
 from mjx_digit import terrain as T
 from mjx_digit.config import TerrainConfig
 

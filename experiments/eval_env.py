@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_digit import env as envlib
-from mjx_digit import evaluate as evaluate_cli
+from mjx_digit import evaluation
 from mjx_digit import export, policy, terrain
 from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import put_mjx
@@ -36,7 +36,7 @@ def _walker(task: str, path: str, env: envlib.Env):
         offset = policy.action_offset(task, env.ctrl, env.env.terrain_speed)
         return M, np.zeros(policy.OBS_DIM, np.float32), np.ones(policy.OBS_DIM, np.float32), offset
     try:
-        pol, _ = evaluate_cli.checked_policy(path)  # also refuses constants other than this controller's
+        pol, _ = evaluation.checked_policy(path)  # also refuses constants other than this controller's
     except export.PolicyFileError as error:
         raise SystemExit(f"error: {error}") from None
     if pol.task != task:
@@ -58,7 +58,7 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
 
     t0 = time.perf_counter()
     out = jax.jit(jax.vmap(one, in_axes=(axes, 0, 0)))(mxb, jax.random.split(k_ep, episodes), ters)
-    st = envlib.EpisodeStats(*(np.asarray(x, np.float64) for x in jax.device_get(out)))
+    st = jax.tree_util.tree_map(lambda x: np.asarray(x, np.float64), jax.device_get(out))
     nan = st.nan.astype(bool)
     survived = (st.length == env.n_control) & ~nan
     n_obs = np.where(nan, 0.0, st.obs_count).sum()  # a NaN episode's statistics are left out, as in training
@@ -66,15 +66,16 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
     obs_std = np.sqrt(np.maximum(np.where(nan[:, None], 0.0, st.obs_sumsq).sum(0) / n_obs - obs_mean**2, 0.0))
     result = {"task": task, "policy": path, "episodes": episodes, "seed": seed, "seconds": env.env.episode_seconds,
               "survival": float(survived.mean()), "return_mean": float(st.ret.mean()),
-              "distance_m_mean": float(st.distance.mean()),
+              "distance_m_mean": float(st.metrics.distance.mean()),
               "nan_episodes": int(nan.sum()), "wall_s": round(time.perf_counter() - t0, 1), "device": str(jax.devices()[0]),
               # statistics of the observations of live steps, beside the ARS normaliser's prior (env.OBS_SCALE_PRIOR)
               "obs_mean": np.round(obs_mean, 4).tolist(), "obs_std": np.round(obs_std, 4).tolist(),
               "obs_std_prior_over_std": np.round(envlib.OBS_SCALE_PRIOR / np.maximum(obs_std, ARSConfig().obs_std_floor), 2).tolist()}
     if task == "command":  # per episode over its live steps, then over the episodes
-        live = np.maximum(st.length, 1.0)
-        result |= {"vel_err_mps_mean": float((st.vel_err_sum / live).mean()),
-                   "yaw_err_deg_mean": float(np.rad2deg((st.yaw_err_sum / live).mean()))}
+        m = st.metrics
+        live = np.maximum(m.steps, 1.0)
+        result |= {"vel_err_mps_mean": float((m.vel_err_sum / live).mean()),
+                   "yaw_err_deg_mean": float(np.rad2deg((m.heading_err_sum / live).mean()))}
     else:  # per terrain of the training set
         values = np.asarray(ters.params)[:, 1]
         result["survival_by_terrain"] = {f"{v:g}": float(survived[values == v].mean()) for v in np.unique(values)}

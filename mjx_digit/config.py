@@ -7,6 +7,7 @@ and is saved with a run as JSON (`dataclasses.asdict`).
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,6 +160,8 @@ class EnvConfig:
     command_dyaw_deg: float = 2.5
     command_vx_range: tuple = (0.0, 0.5)
     command_vy_range: tuple = (-0.15, 0.15)
+    # Off: the command moves only at the episode's constant rate (evaluation); on: the schedule above.
+    random_commands: bool = True
     # Rewards (Section IV-A): Gaussian kernels G_w(x) = exp(-w x^2) and the progress term W dx
     w_roll: float = 45.0  # rad^-2
     w_pitch: float = 45.0  # rad^-2
@@ -176,3 +179,28 @@ class EnvConfig:
     # Our addition: the episode also ends once the pelvis is this far behind the start along the commanded
     # heading (seen on the GPU: pi_stair learned to walk backwards, away from the stairs, 1.83 m in 7.5 s).
     max_backward: float = 0.5  # m
+
+
+@dataclasses.dataclass(frozen=True)
+class EvalConfig:
+    """Section V's evaluation: the paper's torso bands (Section V-A, "Performance Analysis": roll within
+    +-1.5 deg, pitch +-4 deg, yaw +-5 deg of the commanded heading, pelvis height within +-0.02 m of the
+    nominal height above the terrain) and the cost-of-transport constants (metrics.py)."""
+
+    roll_band_deg: float = 1.5
+    pitch_band_deg: float = 4.0
+    yaw_band_deg: float = 5.0
+    height_band_m: float = 0.02
+    gravity: float = 9.81  # m/s^2, g of the cost of transport m g d
+    # An episode that walked less than this (m) along the heading has no cost of transport (NaN, left out of
+    # the means): dividing by a near-zero distance says nothing about walking.
+    cot_min_distance: float = 0.25
+
+
+# Training presets (python -m mjx_digit.train --preset): ARSConfig fields, and `episode_seconds`.
+PRESETS: dict[str, dict[str, Any]] = {
+    "full": {},  # ARSConfig's defaults: 64 directions x 8 episodes = 1 024 rollouts per iteration
+    # A few minutes on 2 CPU cores: what the README's first command runs.
+    "smoke": {"iterations": 3, "directions": 4, "top": 2, "episodes_per_direction": 1,
+              "episode_seconds": 1.0, "checkpoint_every": 1},
+}

@@ -26,11 +26,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import ars, gait, policy, rollout, state, terrain
-from mjx_digit.config import ControlConfig, EnvConfig, TerrainConfig, control_config
+from mjx_digit import ars, disturbance, gait, metrics, policy, rollout, state, terrain
+from mjx_digit.config import PRESETS, ControlConfig, EnvConfig, EvalConfig, StandConfig, TerrainConfig, control_config
 from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
 
 TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
+CONTROLLERS = ("walk", "stand")
 
 
 class EnvState(NamedTuple):
@@ -45,6 +46,10 @@ class EnvState(NamedTuple):
     reward: object  # () last reward
     done: object  # () bool, episode over (stays over)
     nan: object  # () bool, ended by a non-finite simulator state
+    fell: object  # () bool, ended by a fall or a non-finite state (not by the time limit)
+    command_rate: object  # (3,) d command / dt where the command is not drawn (evaluation: a turning heading)
+    pushes: object  # (K, 4) pushes on the torso (disturbance.py); K = 0 in training
+    work: object  # (2,) the leg motors' work during the last step, absolute and positive-only (J)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,16 +58,20 @@ class Env:
     ctrl: ControlConfig | None = None  # None: the task's, config.control_config(task)
     env: EnvConfig = EnvConfig()
     terrain_cfg: TerrainConfig = TerrainConfig()
+    controller: str = "walk"  # "walk": the gait controller under the linear policy; "stand": the joint PD hold
+    # "flat" (a plane) or "hfield"; "" takes the task's: the command task trains on flat ground, a plane,
+    # which collides cheaper than a heightfield
+    ground: str = ""
+    eval_cfg: EvalConfig = EvalConfig()
 
     def __post_init__(self):
         policy.check_task(self.task)
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"unknown controller {self.controller!r}; expected one of {', '.join(CONTROLLERS)}")
         if self.ctrl is None:
             object.__setattr__(self, "ctrl", control_config(self.task))
-
-    @property
-    def ground(self) -> str:
-        """The command task trains on flat ground: a plane, which collides cheaper than a heightfield."""
-        return "flat" if self.task == "command" else "hfield"
+        if not self.ground:
+            object.__setattr__(self, "ground", "flat" if self.task == "command" else "hfield")
 
     @property
     def n_control(self) -> int:
@@ -72,6 +81,15 @@ class Env:
     def n_sub(self) -> int:
         """Simulation steps per control step (from the model's timestep, a static number)."""
         return rollout.n_substeps(_timestep(self.ground), self.ctrl)
+
+    @property
+    def timestep(self) -> float:
+        return _timestep(self.ground)
+
+    @property
+    def nominal_height(self) -> float:
+        """Pelvis height above the ground the rewards and the height band measure against."""
+        return float(indices().stand_qpos[2]) if self.controller == "stand" else self.ctrl.nominal_height
 
     def mj_model(self):
         return load_mj_model(self.ground, self.terrain_cfg)
@@ -99,10 +117,12 @@ def _initial_command(env: Env, key):
     return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=min(hi, lo + env.env.command_dvx)), 0.0, 0.0])
 
 
-def _next_command(env: Env, command, t, key):
-    """Command task: every command_period a new (v_x^d, v_y^d, phi^d), each change bounded (Section V-A)."""
-    if env.task != "command":
-        return command
+def _next_command(env: Env, command, rate, t, key):
+    """Command task in training: every command_period a new (v_x^d, v_y^d, phi^d), each change bounded
+    (Section V-A). Otherwise the command moves at its constant rate (zero in training; evaluation turns
+    the heading this way)."""
+    if env.task != "command" or not env.env.random_commands:
+        return command + rate * env.ctrl.control_dt
     period = int(round(env.env.command_period / env.ctrl.control_dt))
     bound = jnp.array([env.env.command_dvx, env.env.command_dvy, math.radians(env.env.command_dyaw_deg)])
     new = command + jax.random.uniform(key, (3,), minval=-1.0, maxval=1.0) * bound
@@ -134,35 +154,64 @@ def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
     return r + c.progress_weight * progress
 
 
-def reset(env: Env, mx, key, ter: terrain.Terrain) -> EnvState:
-    """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry)."""
+def initial_qpos(env: Env, key):
+    """The stand pose with the reset's joint noise, drawn from `key` (the first of reset's three keys):
+    also what the native backend starts from, so both simulators start alike."""
+    ix = indices()
+    noise = jax.random.uniform(key, (2, 6), minval=-env.env.init_noise, maxval=env.env.init_noise)
+    return rollout.perturbed_stand(ix, noise, jnp)
+
+
+def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None) -> EnvState:
+    """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry).
+    command: the initial (v_x^d, v_y^d, phi^d), None draws the task's (training); command_rate: its
+    constant rate of change where commands are not drawn (default 0); pushes: (K, 4) (disturbance.py)."""
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
-    noise = jax.random.uniform(k_noise, (2, 6), minval=-env.env.init_noise, maxval=env.env.init_noise)
-    d = rollout.mjx_init(mx, ix, rollout.perturbed_stand(ix, noise, jnp))
+    d = rollout.mjx_init(mx, ix, initial_qpos(env, k_noise))
     robot = state.from_mjx(ix, d)
-    command = _initial_command(env, k_cmd)
+    command = _initial_command(env, k_cmd) if command is None else jnp.asarray(command, jnp.float32)
+    rate = jnp.zeros(3) if command_rate is None else jnp.asarray(command_rate, jnp.float32)
+    pushes = jnp.zeros((0, 4)) if pushes is None else jnp.asarray(pushes, jnp.float32)
     gs, obs = gait.observe(gait.init_gait(robot, jnp), robot, command, env.ctrl, jnp)
     false = jnp.asarray(False)
-    return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false)
+    return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false,
+                    false, rate, pushes, jnp.zeros(2))
+
+
+def joint_command(env: Env, s: EnvState, action) -> gait.JointCommand:
+    """The joint-level command of this step: the gait controller's for the action, or the stand hold."""
+    if env.controller == "stand":
+        return gait.JointCommand(*(jnp.asarray(a) for a in gait.stand_command(indices(), StandConfig())))
+    return gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
+
+
+def fallen(env: Env, height, rpy, pos, command, xp):
+    """Termination by a fall: pelvis too low above the terrain, torso tilted, or (an addition of ours,
+    EnvConfig.max_backward) too far behind the start along the commanded heading."""
+    c = env.env
+    fell = (height < c.fall_height) | (xp.abs(rpy[0]) > c.max_tilt) | (xp.abs(rpy[1]) > c.max_tilt)
+    heading = xp.stack([xp.cos(command[2]), xp.sin(command[2])])
+    return fell | (xp.dot(pos[0:2], heading) < -c.max_backward)  # episodes start at the origin
 
 
 def step(env: Env, mx, s: EnvState, action) -> EnvState:
-    """One control step: the action drives the gait controller for n_sub simulation steps; then the
-    next observation, reward and termination. A finished episode stays finished (reward 0)."""
+    """One control step: the action drives the gait controller for n_sub simulation steps (pushes
+    applied); then the next observation, reward and termination. A finished episode stays finished
+    (reward 0)."""
     ix = indices()
-    jc = gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
-    d = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub)
+    jc = joint_command(env, s, action)
+    t0 = s.t * env.ctrl.control_dt
+    d, work_abs, work_pos = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub, s.pushes, t0, s.robot.rpy[2], env.timestep)
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
     robot = state.from_mjx(ix, d)
     key, k_cmd = jax.random.split(s.key)
-    command = _next_command(env, s.command, s.t + 1, k_cmd)
+    command = _next_command(env, s.command, s.command_rate, s.t + 1, k_cmd)
     gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
     pos = d.qpos[0:3]
     height = pos[2] - _terrain_height(env, s.terrain, pos)
-    fell = (height < env.env.fall_height) | (jnp.abs(robot.rpy[0]) > env.env.max_tilt) | (jnp.abs(robot.rpy[1]) > env.env.max_tilt)
-    fell = fell | (jnp.dot(pos[0:2], _heading(command)) < -env.env.max_backward)  # episodes start at the origin
-    r = reward(env, robot, command, pos - s.data.qpos[0:3], height - env.ctrl.nominal_height, gs.vel)
+    fell = fallen(env, height, robot.rpy, pos, command, jnp)
+    r = reward(env, robot, command, pos - s.data.qpos[0:3], height - env.nominal_height, gs.vel)
     alive = ~s.done
     done = s.done | fell | nan | (s.t + 1 >= env.n_control)
     r = jnp.where(alive & ~nan, r, 0.0)
@@ -170,45 +219,80 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     d, robot, gs, obs = jax.tree_util.tree_map(
         lambda new, old: jnp.where(nan, old, new), (d, robot, gs, obs), (s.data, s.robot, s.gait, s.obs)
     )
-    return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive))
+    work = jnp.where(nan, 0.0, jnp.stack([work_abs, work_pos]))
+    return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive),
+                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work)
+
+
+class StepLog(NamedTuple):
+    """Per control step (episode(..., log=True)), for figures, phase portraits and tests."""
+
+    pos: object  # (3,) pelvis position (world)
+    height: object  # () pelvis height above the terrain under it
+    rpy: object  # (3,) torso roll, pitch, yaw
+    command: object  # (3,) v_x^d, v_y^d, phi^d
+    action: object  # (5,) the policy's action (left-equivalent) taken at this step
+    q: object  # (2, 6) actuated joints (model.ACTUATED), after the step
+    qd: object  # (2, 6) their velocities
+    contact: object  # (2,) estimated contact (spring deflection)
+    touch: object  # (2,) true foot normal force from the touch sensors (N)
+    swing: object  # () which leg swings
+    force: object  # (3,) push on the torso at the start of the step (world, N)
+    live: object  # () the step counts (metrics.py)
+    nan: object  # () simulator state is not finite
 
 
 class EpisodeStats(NamedTuple):
     """What one episode returns: the ARS rollout's needs (return, length, NaN, observation sums) and the
-    evaluation's (distance, tracking errors); sums over live control steps."""
+    evaluation's (metrics.Acc); sums over live control steps."""
 
     ret: object  # () return
-    length: object  # () control steps survived
+    length: object  # () control steps begun alive
     nan: object  # () bool
     obs_sum: object  # (12,)
     obs_sumsq: object  # (12,)
     obs_count: object  # ()
-    distance: object  # () m along the commanded heading at the last live step (a fallen robot is simulated on)
-    vel_err_sum: object  # () sum of |(v_x, v_y) - (v_x^d, v_y^d)| (heading frame, as the controller filters it)
-    yaw_err_sum: object  # () sum of |e_phi| (rad)
+    metrics: metrics.Acc  # Section V's metrics (metrics.py)
 
 
-def episode(env: Env, mx, M, mean, std, offset, key, ter) -> EpisodeStats:
-    """One episode of the linear policy pi(s) = M s (normalised), pure and scan-compiled."""
+def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_rate=None, pushes=None, log: bool = False):
+    """One episode of the linear policy pi(s) = M s (normalised), pure and scan-compiled: the one MJX
+    episode loop, for training (make_rollout_fn) and evaluation (evaluation.py). Returns EpisodeStats,
+    and with `log` (static) also the StepLog of every control step (leading axis time)."""
+    ix = indices()
 
     def body(carry, _):
         s, acc = carry
         live = ~s.done
         a = policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp)
         w = live.astype(jnp.float32)
+        force = disturbance.force(s.pushes, s.t * env.ctrl.control_dt, s.robot.rpy[2], jnp)
         s2 = step(env, mx, s, a)
-        along = jnp.dot(s2.data.qpos[0:2] - s0.data.qpos[0:2], _heading(s2.command))
-        e_v = jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2])
-        e_yaw = jnp.abs(gait.heading_error(s2.command, s2.robot.rpy[2], jnp))
-        acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w, jnp.where(live, along, acc[3]),
-               acc[4] + w * e_v, acc[5] + w * e_yaw)
-        return (s2, acc), s2.reward
+        pos = s2.data.qpos[0:3]
+        along = jnp.dot(pos[0:2] - s0.data.qpos[0:2], _heading(s2.command))
+        counts = live & ~s2.fell
+        m = metrics.update(
+            acc[3], counts, s2.fell, rpy=s2.robot.rpy, heading_err=gait.heading_error(s2.command, s2.robot.rpy[2], jnp),
+            height_err=pos[2] - _terrain_height(env, s2.terrain, pos) - env.nominal_height, along=along,
+            vel_err=jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2]), work_abs=s2.work[0], work_pos=s2.work[1],
+            cfg=env.eval_cfg, xp=jnp)
+        acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w, m)
+        out = s2.reward
+        if log:
+            d = s2.data
+            out = (out, StepLog(pos=pos, height=pos[2] - _terrain_height(env, s2.terrain, pos), rpy=s2.robot.rpy,
+                                command=s2.command, action=a, q=d.qpos[ix.act_qpos], qd=d.qvel[ix.act_qvel],
+                                contact=s2.gait.contact, touch=d.sensordata[ix.touch_adr], swing=s2.gait.swing,
+                                force=force, live=counts, nan=s2.nan))
+        return (s2, acc), out
 
-    s0 = reset(env, mx, key, ter)
+    s0 = reset(env, mx, key, ter, command, command_rate, pushes)
     zeros, zero = jnp.zeros(policy.OBS_DIM), jnp.asarray(0.0)
-    (s, acc), rewards = jax.lax.scan(body, (s0, (zeros, zeros, zero, zero, zero, zero)), None, length=env.n_control)
-    obs_sum, obs_sumsq, live_steps, distance, vel_err_sum, yaw_err_sum = acc
-    return EpisodeStats(rewards.sum(), live_steps, s.nan, obs_sum, obs_sumsq, live_steps, distance, vel_err_sum, yaw_err_sum)
+    (s, acc), out = jax.lax.scan(body, (s0, (zeros, zeros, zero, metrics.init(jnp))), None, length=env.n_control)
+    rewards, logs = out if log else (out, None)
+    obs_sum, obs_sumsq, live_steps, m = acc
+    stats = EpisodeStats(rewards.sum(), live_steps, s.nan, obs_sum, obs_sumsq, live_steps, m)
+    return (stats, logs) if log else stats
 
 
 def make_rollout_fn(env: Env, offset):
@@ -278,8 +362,6 @@ def export_fields(env: Env, offset) -> dict:
 def make_task(task: str, preset: str = "full", episode_seconds: float | None = None):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
     episode_seconds: None takes the preset's, else EnvConfig's."""
-    from mjx_digit.train import PRESETS
-
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")

@@ -70,11 +70,25 @@ def load_mj_model(ground: str = "flat", terrain_cfg=None) -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(_hfield_xml(terrain_cfg))
 
 
+def mjx():
+    """The `mujoco.mjx` module. Its first import prints notices ("Failed to import warp ...") on stdout;
+    they go to stderr here, so that a command's stdout holds only what it means to print (--json)."""
+    import contextlib
+    import sys
+
+    with contextlib.redirect_stdout(sys.stderr):
+        from mujoco import mjx as module
+    return module
+
+
 def put_mjx(mj_model: mujoco.MjModel):
     """The same model on the accelerator (`mjx.Model`)."""
-    from mujoco import mjx
+    return mjx().put_model(mj_model)
 
-    return mjx.put_model(mj_model)
+
+def total_mass(m) -> float:
+    """The robot's mass (kg): every body's, the world's (0) included."""
+    return float(np.sum(m.body_mass))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -28,14 +28,13 @@ import pathlib  # noqa: E402
 import sys  # noqa: E402
 import warnings  # noqa: E402
 
-import jax  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from mjx_digit import evaluate, export, rollout, terrain  # noqa: E402
-from mjx_digit.config import ControlConfig, TerrainConfig  # noqa: E402
-from mjx_digit.model import indices, load_mj_model  # noqa: E402
+from mjx_digit import disturbance, evaluate, evaluation, export, rollout  # noqa: E402
+from mjx_digit.config import ControlConfig  # noqa: E402
+from mjx_digit.model import indices  # noqa: E402
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 EXIT_NO_RENDERER = 3
@@ -144,16 +143,11 @@ def render_episode(args) -> dict:
     """Runs the episode, writes `args.out` (a frame every 1/fps s of simulated time) and/or
     `args.snapshot` (the last state); returns the control steps done and the frames written."""
     ix = indices()
-    tcfg = TerrainConfig()
-    flat = args.terrain == "flat"
-    m = load_mj_model("flat" if flat else "hfield", tcfg)
-    if not flat:  # before the renderer exists: its GL context uploads the heightfield once
-        ters = jax.device_get(terrain.from_spec(args.terrain, jax.random.PRNGKey(args.seed), 1, tcfg))
-        terrain.set_native_hfield(m, terrain.Terrain(ters.family[0], ters.params[0]), tcfg)
-    controller, walker, _, cfg = evaluate.setup(args, ix)  # a bad .npz fails here, before any rendering
-    n_control = int(round(args.seconds / cfg.control_dt))
-    noise = np.random.default_rng(args.seed).uniform(-args.noise, args.noise, size=(1, 2, 6)).astype(np.float32)
-    qpos0 = rollout.perturbed_stand(ix, noise[0], np)
+    # the episode evaluate's native backend plays (a bad .npz or spec fails here, before any rendering);
+    # its heightfield is set before the renderer exists, whose GL context uploads it once
+    ep = evaluation.native_setup(args.policy, evaluate.scenario(args), args.seconds, args.seed, args.noise)
+    m, cfg = ep.m, ep.env.ctrl
+    n_control = ep.env.n_control
     renderer = _gl_renderer(m, args.width, args.height)
     try:
         cam = _camera(ix)
@@ -180,7 +174,8 @@ def render_episode(args) -> dict:
             last[:1] = [d]
 
         try:
-            logs = rollout.mujoco_episode(m, ix, cfg, controller, n_control, qpos0, walker, on_step=on_step)
+            acc, _ = rollout.native_episode(m, ep.env, ep.walker, ep.qpos0, ep.terrain, ep.command, ep.command_rate,
+                                            ep.pushes, stop_on_fall=False, on_step=on_step)
         finally:
             if writer is not None:
                 writer.close()
@@ -189,7 +184,7 @@ def render_episode(args) -> dict:
             Image.fromarray(frame(last[0])).save(args.snapshot)
     finally:
         renderer.close()
-    return done | {"of_steps": n_control, "distance_m": float(logs.pos[-1, 0] - logs.pos[0, 0])}
+    return done | {"of_steps": n_control, "distance_m": float(last[0].qpos[0] - ep.qpos0[0]) if last else 0.0}
 
 
 def main(argv=None) -> int:
@@ -198,7 +193,7 @@ def main(argv=None) -> int:
     _check(parser, args)
     try:
         done = render_episode(args)
-    except export.PolicyFileError as error:
+    except (export.PolicyFileError, evaluation.EvaluationError, disturbance.PushSpecError) as error:
         parser.error(str(error))
     except RendererUnavailable as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)

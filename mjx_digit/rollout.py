@@ -1,66 +1,34 @@
-"""The controller bound to the two simulators: batched MJX episodes and native MuJoCo episodes.
+"""The controller bound to the two simulators: the simulation-rate loop in MJX, and native MuJoCo episodes.
 
 One control step = `n_sub` simulation steps: contact logic, policy, trajectory and IK at the control
-rate, joint PD plus torso regulation at the simulation rate. The MJX path is one `jit`-compiled
-`lax.scan`; the native path runs the very same functions over NumPy in a Python loop.
-
-A controller is `fn(gs, robot, walker, xp) -> (gs, JointCommand)`: `walking` (the gait controller
-with a linear policy) or `standing` (joint PD hold), so that stand and walk share every other line.
+rate, joint PD plus torso regulation at the simulation rate. The MJX episode is `env.episode` (one
+`jit`-compiled `lax.scan`, training and evaluation alike), built on `simulate_mjx` here; `native_episode`
+runs the very same steps of `env.step` over NumPy in a Python loop on a native `mujoco.MjData` (float64),
+with the same terminations, pushes and metrics (metrics.py).
 """
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
 import mujoco
 import numpy as np
 
-from mjx_digit import gait, state
+from mjx_digit import disturbance, gait, metrics, policy, state, terrain
 from mjx_digit.config import ControlConfig, StandConfig
-from mjx_digit.model import Indices
+from mjx_digit.model import Indices, indices
+
+if TYPE_CHECKING:
+    from mjx_digit.env import Env
 
 
 class Walker(NamedTuple):
-    """What the gait controller needs besides the robot state: the linear policy and the command."""
+    """The linear policy as the gait controller uses it (a = offset + scale * M (s - mean) / std)."""
 
     M: object  # (5, 12)
     mean: object  # (12,)
     std: object  # (12,)
     offset: object  # (5,)
-    command: object  # (3,) v_x^d, v_y^d, phi^d
-
-
-class StepLog(NamedTuple):
-    """Per control step, for evaluation and tests."""
-
-    pos: object  # (3,) pelvis position (world)
-    rpy: object  # (3,) torso roll, pitch, yaw
-    contact: object  # (2,) estimated contact (spring deflection)
-    touch: object  # (2,) true foot normal force from the touch sensors (N)
-    swing: object  # () which leg swings
-    nan: object  # () simulator state is not finite
-
-
-Controller = Callable
-
-
-def walking(cfg: ControlConfig) -> Controller:
-    def controller(gs, robot, walker, xp):
-        gs, jc, _ = gait.control_step(
-            gs, robot, walker.command, walker.M, walker.mean, walker.std, walker.offset, cfg, xp
-        )
-        return gs, jc
-
-    return controller
-
-
-def standing(ix: Indices, cfg: StandConfig) -> Controller:
-    jc = gait.stand_command(ix, cfg)
-
-    def controller(gs, robot, walker, xp):
-        return gs, gait.JointCommand(*(xp.asarray(a) for a in jc))
-
-    return controller
 
 
 def n_substeps(timestep: float, cfg: ControlConfig) -> int:
@@ -81,85 +49,109 @@ def perturbed_stand(ix: Indices, noise, xp):
     return xp.asarray(ix.stand_qpos, dtype=xp.float32) + xp.asarray(S) @ xp.reshape(noise, (12,))
 
 
-def _log(qpos, sensordata, robot, gs, ix, xp) -> StepLog:
-    return StepLog(
-        pos=qpos[0:3],
-        rpy=robot.rpy,
-        contact=gs.contact,
-        touch=sensordata[ix.touch_adr],
-        swing=gs.swing,
-        nan=~xp.all(xp.isfinite(qpos)),
-    )
-
-
-def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int):
-    """n_sub simulation steps of MJX under the joint command `jc` (PD + torso regulation each step)."""
+def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes, t0, yaw, timestep: float):
+    """n_sub simulation steps of MJX under the joint command `jc` (PD + torso regulation each step), the
+    pushes (disturbance.py) active from time t0 (s) on the torso, pointing from heading `yaw`.
+    Returns (data, work_abs, work_pos): the leg motors' work over the steps (J, metrics.power)."""
     import jax
     import jax.numpy as jnp
-    from mujoco import mjx
 
     limit = jnp.asarray(ix.ctrl_limit)
 
-    def sub(d, _):
-        u = gait.joint_torques(jc, d.qpos[ix.act_qpos], d.qvel[ix.act_qvel], d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
-        return mjx.step(mx, d.replace(ctrl=jnp.zeros(ix.nu).at[ix.actuator].set(u))), None
+    def sub(carry, i):
+        d, w_abs, w_pos = carry
+        qd = d.qvel[ix.act_qvel]
+        u = gait.joint_torques(jc, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
+        p_abs, p_pos = metrics.power(u, qd, jnp)
+        f = disturbance.force(pushes, t0 + i * timestep, yaw, jnp)
+        xfrc = d.xfrc_applied.at[ix.torso_body, 0:3].set(f) if pushes.shape[0] else d.xfrc_applied
+        d = mjx_step(mx, d.replace(ctrl=jnp.zeros(ix.nu).at[ix.actuator].set(u), xfrc_applied=xfrc))
+        return (d, w_abs + p_abs * timestep, w_pos + p_pos * timestep), None
 
-    return jax.lax.scan(sub, d, None, length=n_sub)[0]
+    zero = jnp.asarray(0.0)
+    return jax.lax.scan(sub, (d, zero, zero), jnp.arange(n_sub))[0]
+
+
+def mjx_step(mx, d):
+    from mjx_digit.model import mjx
+
+    return mjx().step(mx, d)
 
 
 def mjx_init(mx, ix: Indices, qpos0):
     """mjx.Data at qpos0 at rest, with its kinematics (positions, frames) computed."""
-    from mujoco import mjx
+    from mjx_digit.model import mjx
 
-    return mjx.kinematics(mx, mjx.make_data(mx).replace(qpos=qpos0))
-
-
-def mjx_episode_fn(ix: Indices, cfg: ControlConfig, controller: Controller, n_control: int, timestep: float):
-    """f(mx, qpos0, walker) -> StepLog of n_control steps (leading axis time): one MJX episode, pure.
-    Wrap in jax.jit(jax.vmap(...)) to run a batch (mx batched too where each member has its terrain)."""
-    import jax
-    import jax.numpy as jnp
-
-    n_sub = n_substeps(timestep, cfg)
-
-    def episode(mx, qpos0, walker):
-        def control(carry, _):
-            d, gs = carry
-            robot = state.from_mjx(ix, d)
-            gs, jc = controller(gs, robot, walker, jnp)
-            d = simulate_mjx(mx, d, jc, ix, cfg, n_sub)
-            return (d, gs), _log(d.qpos, d.sensordata, robot, gs, ix, jnp)
-
-        d = mjx_init(mx, ix, qpos0)
-        gs = gait.init_gait(state.from_mjx(ix, d), jnp)
-        return jax.lax.scan(control, (d, gs), None, length=n_control)[1]
-
-    return episode
+    m = mjx()
+    return m.kinematics(mx, m.make_data(mx).replace(qpos=qpos0))
 
 
-def mujoco_episode(m: mujoco.MjModel, ix: Indices, cfg: ControlConfig, controller: Controller, n_control: int, qpos0, walker,
-                   on_step: Callable | None = None) -> StepLog:
-    """The same episode in native MuJoCo (float64, NumPy), through the thin MjData adapter.
-    `on_step(data)` is called after every control step (e.g. to render a frame)."""
+def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: terrain.Terrain, command,
+                   command_rate=(0.0, 0.0, 0.0), pushes=None, log: bool = False, stop_on_fall: bool = True,
+                   on_step: Callable | None = None):
+    """One episode of `env` (its controller, terminations and metrics) in native MuJoCo: env.step over
+    NumPy. `m` must carry the terrain `ter` (terrain.set_native_hfield) or be the flat model.
+    Returns (metrics.Acc, list of per-step env.StepLog or None). `on_step(data)` is called after every
+    control step (e.g. to render a frame); with `stop_on_fall` the episode ends at a fall (its metrics
+    cannot change any more), else it simulates on to the end (videos)."""
+    from mjx_digit.env import StepLog, fallen
+
+    ix = indices()
+    cfg = env.ctrl
     n_sub = n_substeps(m.opt.timestep, cfg)
+    dt = float(m.opt.timestep)
+    w = Walker(*(np.asarray(a, np.float64) for a in walker))
+    command = np.asarray(command, np.float64)
+    rate = np.asarray(command_rate, np.float64)
+    pushes = np.zeros((0, 4)) if pushes is None else np.asarray(pushes, np.float64).reshape(-1, 4)
+    stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None
+    ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
+
     d = mujoco.MjData(m)
     d.qpos[:] = qpos0
     mujoco.mj_forward(m, d)
-    gs = gait.init_gait(state.from_mujoco(ix, d), np)
-    walker = Walker(*(np.asarray(a, np.float64) for a in walker)) if isinstance(walker, Walker) else walker
-    logs = []
-    for _ in range(n_control):
-        robot = state.from_mujoco(ix, d)
-        gs, jc = controller(gs, robot, walker, np)
-        for _ in range(n_sub):
-            u = gait.joint_torques(jc, d.qpos[ix.act_qpos], d.qvel[ix.act_qvel], d.qpos[3:7], d.qvel[3:6], ix.ctrl_limit, cfg, np)
+    start = d.qpos[0:2].copy()
+    robot = state.from_mujoco(ix, d)
+    gs, obs = gait.observe(gait.init_gait(robot, np), robot, command, cfg, np)
+    acc = metrics.init(np)
+    fell = False
+    logs = [] if log else None
+    for t in range(env.n_control):
+        a = policy.act(w.M, obs, w.mean, w.std, w.offset, cfg, np)
+        jc = stand if stand is not None else gait.joint_command(gs, robot, a, cfg, np)
+        work_abs = work_pos = 0.0
+        force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np)
+        for i in range(n_sub):
+            qd = d.qvel[ix.act_qvel].copy()
+            u = gait.joint_torques(jc, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], ix.ctrl_limit, cfg, np)
+            p_abs, p_pos = metrics.power(u, qd, np)
+            work_abs, work_pos = work_abs + p_abs * dt, work_pos + p_pos * dt
+            d.xfrc_applied[ix.torso_body, 0:3] = disturbance.force(pushes, t * cfg.control_dt + i * dt, robot.rpy[2], np)
             d.ctrl[ix.actuator] = u
             mujoco.mj_step(m, d)
-        log = _log(d.qpos.copy(), d.sensordata.copy(), robot, gs, ix, np)
         # native MuJoCo resets the state itself when the acceleration blows up: count that as NaN too
-        logs.append(log._replace(nan=log.nan | (d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)))
+        nan = not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
+            d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+        robot = state.from_mujoco(ix, d)
+        command = command + rate * cfg.control_dt
+        gs, obs = gait.observe(gs, robot, command, cfg, np)
+        pos = d.qpos[0:3].copy()
+        height = pos[2] - float(terrain.height(ter, pos[0], pos[1], np))
+        was_alive = not fell
+        fell = fell or bool(nan) or bool(fallen(env, height, robot.rpy, pos, command, np))
+        live = was_alive and not fell
+        heading = np.array([np.cos(command[2]), np.sin(command[2])])
+        acc = metrics.update(
+            acc, live, fell, rpy=robot.rpy, heading_err=gait.heading_error(command, robot.rpy[2], np),
+            height_err=height - env.nominal_height, along=float(np.dot(pos[0:2] - start, heading)),
+            vel_err=float(np.linalg.norm(command[0:2] - gs.vel[0:2])), work_abs=work_abs if not nan else 0.0,
+            work_pos=work_pos if not nan else 0.0, cfg=env.eval_cfg, xp=np)
+        if log:
+            logs.append(StepLog(pos=pos, height=height, rpy=robot.rpy, command=command.copy(), action=a,
+                                q=d.qpos[ix.act_qpos].copy(), qd=d.qvel[ix.act_qvel].copy(), contact=gs.contact,
+                                touch=d.sensordata[ix.touch_adr].copy(), swing=gs.swing, force=force0, live=live, nan=nan))
         if on_step is not None:
             on_step(d)
-        if logs[-1].nan:
+        if nan or (fell and stop_on_fall):
             break
-    return StepLog(*(np.stack(x) for x in zip(*logs)))
+    return acc, logs

@@ -25,14 +25,8 @@ import jax
 import numpy as np
 
 from mjx_digit import ars
-from mjx_digit.config import ARSConfig
+from mjx_digit.config import PRESETS, ARSConfig
 from mjx_digit.policy import TASKS, offset_with_bias
-PRESETS: dict[str, dict[str, Any]] = {
-    "full": {},  # ARSConfig's defaults: 64 directions x 8 episodes = 1 024 rollouts per iteration
-    # A few minutes on 2 CPU cores: what the README's first command runs.
-    "smoke": {"iterations": 3, "directions": 4, "top": 2, "episodes_per_direction": 1,
-              "episode_seconds": 1.0, "checkpoint_every": 1},
-}
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
 ENV_TIMING_KEYS = ("episode_seconds", "step_seconds")  # extra_info values that override the preset
 METRIC_COLUMNS = ("iteration", "return_mean", "return_max", "return_best_dir", "episode_length_mean",

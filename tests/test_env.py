@@ -259,7 +259,7 @@ def test_hand_tuned_batch_survives_with_positive_returns(two_rollouts):
 
 @pytest.mark.timeout(900)
 def test_episode_reports_distance_and_tracking_of_the_command_walker():
-    """env.episode's evaluation sums (eval_env reads them): the hand-tuned command walker, 1.5 s on flat
+    """env.episode's metrics (metrics.Acc; eval_env and evaluation read them): the hand-tuned command walker, 1.5 s on flat
     ground from rest under its first command (v_x^d <= 0.2 m/s), moves at most walking distance and
     tracks the command within a few tenths of m/s."""
     env = E.Env("command", env=EnvConfig(episode_seconds=1.5))
@@ -275,9 +275,12 @@ def test_episode_reports_distance_and_tracking_of_the_command_walker():
     np.testing.assert_array_equal(st.obs_count, st.length)
     assert not np.any(st.nan)
     # (measured: -0.14 and -0.06 m, a small drift backwards from standing under these slow commands)
-    assert np.all(np.abs(st.distance) < 0.2 * 1.5 + 0.2) and st.distance[0] != st.distance[1], st.distance
-    assert np.all(st.vel_err_sum / n < 0.4) and np.all(st.vel_err_sum > 0), st.vel_err_sum / n
-    assert np.all(np.rad2deg(st.yaw_err_sum / n) < 5.0), np.rad2deg(st.yaw_err_sum / n)
+    m = st.metrics
+    np.testing.assert_array_equal(m.steps, n)  # no fall: every step counts
+    assert np.all(np.abs(m.distance) < 0.2 * 1.5 + 0.2) and m.distance[0] != m.distance[1], m.distance
+    assert np.all(m.vel_err_sum / n < 0.4) and np.all(m.vel_err_sum > 0), m.vel_err_sum / n
+    assert np.all(np.rad2deg(m.heading_err_sum / n) < 5.0), np.rad2deg(m.heading_err_sum / n)
+    assert np.all(m.work_abs > m.work_pos) and np.all(m.work_pos > 0), (m.work_abs, m.work_pos)
 
 
 def _angles(hfields):

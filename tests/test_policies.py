@@ -7,7 +7,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from mjx_digit import evaluate, export, policy
+from mjx_digit import evaluate, evaluation, export, policy
 from mjx_digit.model import model_sha256
 
 POLICIES = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "policies"
@@ -15,8 +15,7 @@ POLICIES = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "polici
 
 def _run(*argv):
     args = evaluate._parser().parse_args(list(argv))
-    logs, nominal, cfg = evaluate.run_episodes(args)
-    return evaluate.summarise(logs, nominal, args.fall_height, cfg.control_dt)
+    return evaluate.run_episodes(args).summaries[0]
 
 
 @pytest.mark.parametrize("task", policy.TASKS)
@@ -25,7 +24,7 @@ def test_committed_policy_loads_for_this_model(task):
     pol = export.load_policy(str(path), expected_model_sha256=model_sha256())
     assert pol.task == task
     evaluate.checked_policy(str(path))  # the controller constants are this controller's
-    hand = policy.hand_tuned(task, evaluate.control_config(task))
+    hand = policy.hand_tuned(task, evaluation.control_config(task))
     assert not np.allclose(pol.M / pol.obs_std[None, :], hand), "the committed policy is the hand-tuned start"
     np.testing.assert_array_equal(pol.M[~pol.mask], 0.0)
 

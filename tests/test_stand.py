@@ -7,18 +7,20 @@ import sys
 import numpy as np
 import pytest
 
-from mjx_digit import evaluate, rollout
-from mjx_digit.config import ControlConfig, StandConfig
-from mjx_digit.model import indices, load_mj_model
+from mjx_digit import evaluate, evaluation
+from mjx_digit.config import ControlConfig
+from mjx_digit.model import indices
 
 CFG = ControlConfig()
 ARGS = ["--policy", "stand", "--seconds", "10", "--episodes", "8", "--seed", "3"]
 
 
 def _run(backend):
+    """(args, logs of the 8 episodes (E, T, ...), summary, nominal pelvis height)."""
     args = evaluate._parser().parse_args(ARGS + ["--backend", backend])
-    logs, nominal, _ = evaluate.run_episodes(args)
-    return args, logs, nominal
+    res = evaluate.run_episodes(args, log=True)
+    logs = res.logs._replace(**{k: v[0] for k, v in res.logs._asdict().items()})
+    return args, logs, res.summaries[0], float(indices().stand_qpos[2])
 
 
 @pytest.fixture(scope="module")
@@ -33,26 +35,24 @@ def native_stand():
 
 @pytest.mark.parametrize("which", ["mjx_stand", "native_stand"])
 def test_stands_10s_from_perturbed_starts(which, request):
-    args, logs, nominal = request.getfixturevalue(which)
+    args, logs, s, nominal = request.getfixturevalue(which)
     assert logs.pos.shape[:2] == (8, 1250)
-    assert not logs.nan.any()
-    height_err = np.abs(logs.pos[..., 2] - nominal)
+    assert not logs.nan.any() and logs.live.all()
+    height_err = np.abs(logs.height - nominal)
     assert height_err.max() < 0.03, f"pelvis height off nominal by {height_err.max():.3f} m"
-    s = evaluate.summarise(logs, nominal, args.fall_height, CFG.control_dt)
-    assert s["success_rate"] == 1.0
+    assert abs(s["height_err_m_max"] - height_err.max()) < 1e-6  # the in-loop metric is the logged one
+    assert s["success_rate"] == 1.0 and s["steps_mean"] == 1250
     assert s["roll_deg_max"] < 5 and s["pitch_deg_max"] < 5
 
 
 def test_mjx_matches_native_after_1s(mjx_stand):
-    """Same start, same controller: the pelvis positions differ by < 1 cm after 1 s."""
-    args, logs, _ = mjx_stand
-    ix = indices()
-    noise = np.random.default_rng(args.seed).uniform(-args.noise, args.noise, size=(args.episodes, 2, 6))
+    """Same start (episode e's joint noise is the same in both backends), same controller: the pelvis
+    positions differ by < 1 cm after 1 s."""
+    args, logs, _, _ = mjx_stand
     n = int(round(1.0 / CFG.control_dt))
+    native = evaluation.run("stand", [evaluation.Scenario()], 2, 1.0, "mujoco", seed=args.seed, noise=args.noise, log=True)
     for e in (0, 1):
-        q0 = rollout.perturbed_stand(ix, noise[e].astype(np.float32), np)
-        native = rollout.mujoco_episode(load_mj_model(), ix, CFG, rollout.standing(ix, StandConfig()), n, q0, None)
-        gap = np.linalg.norm(native.pos[n - 1] - logs.pos[e, n - 1])
+        gap = np.linalg.norm(native.logs.pos[0, e, n - 1] - logs.pos[e, n - 1])
         assert gap < 0.01, f"episode {e}: MJX and MuJoCo pelvis differ by {gap:.4f} m after 1 s"
 
 
@@ -63,13 +63,25 @@ def _cli(*argv):
 def test_evaluate_cli_prints_summary_json():
     r = _cli("--policy", "stand", "--seconds", "1", "--backend", "mujoco", "--episodes", "2", "--json")
     assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout.strip().splitlines()[-1])
-    for key in ("success_rate", "steps_mean", "roll_deg_max", "pitch_deg_max", "height_err_m_max"):
+    out = json.loads(r.stdout)  # the whole of stdout is one JSON object
+    for key in ("success_rate", "steps_mean", "roll_deg_max", "pitch_deg_max", "height_err_m_max", "yaw_err_deg_max",
+                "in_band_frac", "cot_mean", "cot_std", "tracking_err_mps_mean", "heading_err_deg_mean"):
         assert key in out["summary"]
     assert out["summary"]["success_rate"] == 1.0
 
 
-@pytest.mark.parametrize("argv", [["--policy", "fly"], ["--backend", "bullet"], ["--episodes", "0"], ["--seconds", "x"], ["--bogus"]])
+def test_evaluate_cli_mjx_stdout_is_only_json():
+    """mujoco-mjx prints import notices ("Failed to import warp ...") on stdout: they must go to stderr."""
+    r = _cli("--policy", "hand-tuned-slope", "--seconds", "0.1", "--backend", "mjx", "--episodes", "1", "--json",
+             "--push", "50,0.05,90,0")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["backend"] == "mjx" and out["push"] == ["50,0.05,90,0"] and out["summary"]["steps_mean"] == 12
+
+
+@pytest.mark.parametrize("argv", [["--policy", "fly"], ["--backend", "bullet"], ["--episodes", "0"], ["--seconds", "x"], ["--bogus"],
+                                  ["--push", "120,0.1"], ["--push", "120,0,90"], ["--push", "-5,0.1,90"], ["--push", "a,b,c"],
+                                  ["--speed", "nan"], ["--terrain", "slope:90"]])
 def test_evaluate_cli_rejects_bad_input(argv):
     r = _cli(*argv)
     assert r.returncode == 2

@@ -11,7 +11,9 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
-from mujoco import mjx
+from mjx_digit.model import mjx as _mjx_module
+
+mjx = _mjx_module()
 
 from mjx_digit import terrain as T
 from mjx_digit.config import TerrainConfig

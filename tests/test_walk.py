@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjx_digit import estimation, evaluate, gait, rollout, state
+from mjx_digit import estimation, evaluate, evaluation, gait, rollout, state
 from mjx_digit.config import ControlConfig, StandConfig
 from mjx_digit.model import MODEL_XML, indices, load_mj_model
 
@@ -12,9 +12,10 @@ CFG = ControlConfig()
 
 
 def _run(*argv):
+    """(summary, episodes' logs (E, T, ...)) of an evaluate command line."""
     args = evaluate._parser().parse_args(list(argv))
-    logs, nominal, cfg = evaluate.run_episodes(args)
-    return evaluate.summarise(logs, nominal, args.fall_height, cfg.control_dt), logs
+    res = evaluate.run_episodes(args, log=True)
+    return res.summaries[0], res.logs._replace(**{k: v[0] for k, v in res.logs._asdict().items()})
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +53,7 @@ def test_stair_clearance_climbs_85mm_steps(monkeypatch):
             "--backend", "mujoco", "--seed", "0")
     s, _ = _run(*argv)
     assert s["success_rate"] >= 0.75 and s["distance_m_mean"] >= 1.2, s  # risers at 0.5, 0.9, 1.3 m
-    monkeypatch.setattr(evaluate, "control_config", lambda task: ControlConfig())
+    monkeypatch.setattr(evaluation, "control_config", lambda task: ControlConfig())
     common, _ = _run(*argv)
     assert common["success_rate"] == 0.0 and common["distance_m_mean"] < 1.0, common
 

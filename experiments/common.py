@@ -1,0 +1,121 @@
+"""What the Section V experiments share: the committed policies, the command-line options every
+experiment takes, atomic result files and matplotlib figures.
+
+Every experiment writes under `experiments/results/<name>/` (or `--out`): `results.json` (and CSV where a
+table helps) and PNG figures, each written atomically (a temporary file renamed into place), so a run cut
+short leaves the previous complete files, never half a file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import pathlib
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+POLICIES = ROOT / "experiments" / "policies"
+RESULTS = ROOT / "experiments" / "results"
+POLICY = {task: str(POLICIES / f"{task}.npz") for task in ("slope", "stair", "command")}
+EXIT_BAD_INPUT = 2
+
+
+def parser(name: str, doc: str) -> argparse.ArgumentParser:
+    """The options of every experiment: --quick (the CPU variant), --backend, --workers, --out, --seed."""
+    p = argparse.ArgumentParser(prog=f"python experiments/{name}.py", description=doc.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true", help="the CPU-sized variant (fewer points, episodes, seconds)")
+    p.add_argument("--backend", default="mujoco", choices=("mjx", "mujoco", "both"),
+                   help="mjx (batched), mujoco (native float64) or both side by side")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="native backend: processes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=pathlib.Path, default=None, help=f"output folder (default experiments/results/{name}[-quick])")
+    return p
+
+
+def out_dir(args, name: str) -> pathlib.Path:
+    d = args.out if args.out is not None else RESULTS / (f"{name}-quick" if args.quick else name)
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def backends(args) -> tuple[str, ...]:
+    return ("mjx", "mujoco") if args.backend == "both" else (args.backend,)
+
+
+def fail(message: str) -> None:
+    """Bad input: a clear error, exit code 2, nothing written."""
+    print(f"error: {message}", file=sys.stderr)
+    sys.exit(EXIT_BAD_INPUT)
+
+
+def _clean(obj):
+    """JSON-safe: NaN and infinities become None (JSON has no NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return _clean(obj.tolist())
+    return obj
+
+
+def _atomic(path: pathlib.Path, write) -> None:
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path, obj) -> None:
+    _atomic(path, lambda f: f.write((json.dumps(_clean(obj), indent=1, allow_nan=False) + "\n").encode()))
+
+
+def write_csv(path, rows: list[dict]) -> None:
+    """Rows of dicts with the same keys as one CSV (NaN written empty)."""
+    import io
+
+    buf = io.StringIO()
+    if rows:
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if v is None or (isinstance(v, float) and not math.isfinite(v)) else v) for k, v in _clean(r).items()})
+    _atomic(path, lambda f: f.write(buf.getvalue().encode()))
+
+
+def figure(*args, **kwargs):
+    """A new matplotlib figure (Agg backend; matplotlib is the optional `figures` extra)."""
+    try:
+        import matplotlib
+    except ImportError:
+        fail("matplotlib is missing: pip install -e '.[figures]'")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kwargs)
+
+
+def save_figure(fig, path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    _atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
+
+
+def summary_row(summary: dict, **extra) -> dict:
+    """A flat row: the extra keys first, then the evaluation summary's."""
+    return dict(extra) | dict(summary)

@@ -1,0 +1,278 @@
+"""Batched evaluation of a policy over scenarios, in MJX (one compiled batch) or native MuJoCo.
+
+A `Scenario` is what differs between the members of one evaluation: terrain, command (v_x^d, v_y^d,
+heading and its rate of turn) and pushes. `run(policy, scenarios, episodes, ...)` plays `episodes`
+episodes of every scenario and returns the per-episode metrics (metrics.py) of each, both backends
+through the same environment (env.py): in MJX all members go through `env.episode` under one
+`jit(vmap(...))` (chunks of at most `max_batch`, one compile per chunk size); natively each episode runs
+`rollout.native_episode` (float64), optionally on several processes.
+
+Episode e of every scenario starts from the same joint noise (drawn from the key `fold_in(seed, e)`), in
+both backends, so a sweep compares scenarios on common initial states.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import multiprocessing
+from typing import NamedTuple, Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjx_digit import disturbance, env as envlib, export, metrics, policy, rollout, terrain
+from mjx_digit.config import EnvConfig, EvalConfig, TerrainConfig, control_config
+from mjx_digit.model import load_mj_model, model_sha256, put_mjx, total_mass
+
+BACKENDS = ("mjx", "mujoco")
+POLICIES = ("stand",) + tuple(f"hand-tuned-{t}" for t in policy.TASKS)
+COMMAND_SPEED = 0.3  # m/s, the command policy's default v_x^d (terrain policies: EnvConfig.terrain_speed)
+
+
+class EvaluationError(ValueError):
+    """Bad input to an evaluation (a policy for another model, an empty scenario list, ...)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    terrain: str = "flat"  # a terrain spec (terrain.parse_spec) or train:slope|stair|command
+    speed: float | None = None  # v_x^d (m/s); None: the policy's task default
+    lateral: float = 0.0  # v_y^d (m/s)
+    heading_deg: float = 0.0  # initial phi^d
+    yaw_rate_deg_s: float = 0.0  # phi^d turns at this rate (turning in place: speed 0)
+    pushes: tuple = ()  # push specs N,SECONDS,DIRECTION_DEG[,AT_S] (disturbance.py)
+
+    def check(self) -> "Scenario":
+        """Raises ValueError (terrain) or disturbance.PushSpecError naming a malformed field."""
+        terrain.from_spec(self.terrain, jax.random.PRNGKey(0), 1)
+        disturbance.parse_pushes(self.pushes)
+        for name in ("lateral", "heading_deg", "yaw_rate_deg_s") + (("speed",) if self.speed is not None else ()):
+            if not math.isfinite(getattr(self, name)):
+                raise EvaluationError(f"scenario {name} = {getattr(self, name)} is not finite")
+        return self
+
+
+class Policy(NamedTuple):
+    """A policy ready to run: its name, task, controller kind, controller constants and linear policy."""
+
+    name: str
+    task: str
+    controller: str  # "walk" or "stand"
+    ctrl: object  # config.ControlConfig
+    walker: rollout.Walker
+
+
+def checked_policy(path: str):
+    """An exported policy and its task's controller constants; refuses a policy trained on another model
+    or whose constants differ from this controller's (it would not behave as trained)."""
+    pol = export.load_policy(path, expected_model_sha256=model_sha256())
+    task_env = envlib.Env(pol.task)
+    for key, value in envlib.export_fields(task_env, pol.action_offset).items():
+        if not np.allclose(getattr(pol, key), value):
+            raise export.PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
+    return pol, task_env.ctrl
+
+
+def load_policy(name: str) -> Policy:
+    """`stand`, `hand-tuned-slope|stair|command` or the path of an exported `.npz` (checked_policy)."""
+    if name.endswith(".npz"):
+        pol, cfg = checked_policy(name)
+        return Policy(name, pol.task, "walk", cfg, rollout.Walker(pol.M, pol.obs_mean, pol.obs_std, pol.action_offset))
+    if name not in POLICIES:
+        raise EvaluationError(f"unknown policy {name!r}: expected one of {', '.join(POLICIES)} or a .npz file")
+    task = "slope" if name == "stand" else name.removeprefix("hand-tuned-")
+    cfg = control_config(task)
+    walker = rollout.Walker(policy.hand_tuned(task, cfg), np.zeros(policy.OBS_DIM, np.float32),
+                            np.ones(policy.OBS_DIM, np.float32), policy.action_offset(task, cfg, EnvConfig().terrain_speed))
+    return Policy(name, task, "stand" if name == "stand" else "walk", cfg, walker)
+
+
+def default_speed(task: str) -> float:
+    return COMMAND_SPEED if task == "command" else EnvConfig().terrain_speed
+
+
+def command_of(sc: Scenario, task: str) -> tuple[np.ndarray, np.ndarray]:
+    """(initial command (v_x^d, v_y^d, phi^d), its rate of change) of a scenario."""
+    v = default_speed(task) if sc.speed is None else sc.speed
+    return (np.array([v, sc.lateral, math.radians(sc.heading_deg)], np.float32),
+            np.array([0.0, 0.0, math.radians(sc.yaw_rate_deg_s)], np.float32))
+
+
+def eval_env(pol: Policy, seconds: float, ground: str, noise: float = 0.02, fall_height: float | None = None) -> envlib.Env:
+    """The environment an evaluation runs: the training environment's terminations, except that
+    walking backwards is no fall here (a command may ask for it), and commands follow the scenario."""
+    base = EnvConfig()
+    cfg = dataclasses.replace(base, episode_seconds=seconds, init_noise=noise, random_commands=False, max_backward=math.inf,
+                              fall_height=base.fall_height if fall_height is None else fall_height)
+    return envlib.Env(pol.task, ctrl=pol.ctrl, env=cfg, controller=pol.controller, ground=ground)
+
+
+class Result(NamedTuple):
+    """Per-episode metrics of every scenario: `episodes[key]` is (S, E) for every metrics.EPISODE_KEYS;
+    `logs` (with log=True) a StepLog of (S, E, T, ...) arrays (a native episode that ended early repeats
+    its last step, with live False); `summaries[s]` the metrics.summary of scenario s."""
+
+    scenarios: tuple
+    episodes: dict
+    summaries: list
+    logs: object
+    wall_s: float
+
+
+def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: TerrainConfig):
+    """Per member (S * E, scenario-major): keys, terrains, commands, rates, pushes (padded)."""
+    S, E = len(scenarios), episodes
+    base = jax.random.PRNGKey(seed)
+    keys = jnp.stack([jax.random.fold_in(base, e) for e in range(E)])
+    keys = jnp.tile(keys, (S, 1))
+    ters = [jax.device_get(terrain.from_spec(sc.terrain, jax.random.fold_in(base, 10_000 + s), E, tcfg)) for s, sc in enumerate(scenarios)]
+    ters = terrain.Terrain(np.concatenate([t.family for t in ters]), np.concatenate([t.params for t in ters]))
+    cmds = [command_of(sc, pol.task) for sc in scenarios]
+    command = np.repeat(np.stack([c for c, _ in cmds]), E, axis=0)
+    rate = np.repeat(np.stack([r for _, r in cmds]), E, axis=0)
+    k = max(len(sc.pushes) for sc in scenarios)
+    pushes = np.repeat(np.stack([disturbance.pad(disturbance.parse_pushes(sc.pushes), k) for sc in scenarios]), E, axis=0)
+    return keys, ters, command, rate, pushes
+
+
+def _native_job(job):
+    """One native episode (top level so that a process pool can run it)."""
+    name, seconds, ground, noise, fall_height, qpos0, family, params, command, rate, pushes, log = job
+    pol = load_policy(name)
+    env = eval_env(pol, seconds, ground, noise, fall_height)
+    m = _native_model(ground, env.terrain_cfg)
+    ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
+    if ground == "hfield":
+        terrain.set_native_hfield(m, ter, env.terrain_cfg)
+    acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log)
+    if logs is not None:
+        logs = envlib.StepLog(*(np.stack(x) for x in zip(*logs)))
+    return np.asarray(acc, np.float64), logs
+
+
+class NativeEpisode(NamedTuple):
+    """Everything rollout.native_episode needs for episode `e` of one scenario, as `run` sets it up."""
+
+    m: object  # mujoco.MjModel carrying the terrain
+    env: envlib.Env
+    walker: rollout.Walker
+    qpos0: np.ndarray
+    terrain: terrain.Terrain
+    command: np.ndarray
+    command_rate: np.ndarray
+    pushes: np.ndarray
+
+
+def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, noise: float = 0.02,
+                 fall_height: float | None = None, e: int = 0) -> NativeEpisode:
+    """Episode e of scenario `sc` exactly as `run(..., backend="mujoco")` plays it (for rendering); the
+    model is a fresh MjModel of its own."""
+    sc.check()
+    pol = load_policy(policy_name)
+    ground = "flat" if sc.terrain.strip() in ("flat", "train:command") else "hfield"
+    env = eval_env(pol, seconds, ground, noise, fall_height)
+    keys, ters, command, rate, pushes = _member_inputs(pol, [sc], e + 1, seed, env.terrain_cfg)
+    qpos0 = np.asarray(envlib.initial_qpos(env, jax.random.split(keys[e], 3)[0]), np.float64)
+    ter = terrain.Terrain(np.int32(ters.family[e]), np.asarray(ters.params[e], np.float32))
+    m = load_mj_model(ground, env.terrain_cfg)
+    if ground == "hfield":
+        terrain.set_native_hfield(m, ter, env.terrain_cfg)
+    return NativeEpisode(m, env, pol.walker, qpos0, ter, command[e], rate[e], pushes[e])
+
+
+_MODELS: dict = {}
+
+
+def _native_model(ground: str, tcfg: TerrainConfig):
+    if (ground, tcfg) not in _MODELS:
+        _MODELS[(ground, tcfg)] = load_mj_model(ground, tcfg)
+    return _MODELS[(ground, tcfg)]
+
+
+def _pad_log(lg, n):
+    """A native episode's log of fewer than n steps, its last step repeated (not live) up to n."""
+    k = len(lg.live)
+    if k == n:
+        return lg
+    rep = lambda x: np.concatenate([x, np.repeat(x[-1:], n - k, axis=0)])
+    lg = envlib.StepLog(*(rep(np.asarray(x)) for x in lg))
+    return lg._replace(live=np.where(np.arange(n) < k, lg.live, False))
+
+
+def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds: float, backend: str = "mjx",
+        seed: int = 0, noise: float = 0.02, fall_height: float | None = None, log: bool = False, workers: int = 1,
+        max_batch: int = 4096, eval_cfg: EvalConfig = EvalConfig()) -> Result:
+    """Play `episodes` episodes of `seconds` of each scenario with the policy; see the module docstring."""
+    import time
+
+    if backend not in BACKENDS:
+        raise EvaluationError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    scenarios = tuple(scenarios)
+    if not scenarios:
+        raise EvaluationError("no scenario to evaluate (an empty sweep)")
+    if episodes < 1 or not seconds > 0:
+        raise EvaluationError(f"episodes must be >= 1 and seconds > 0, got {episodes} and {seconds}")
+    for sc in scenarios:
+        sc.check()
+    pol = load_policy(policy_name)
+    t0 = time.perf_counter()
+    ground = "flat" if all(sc.terrain.strip() in ("flat", "train:command") for sc in scenarios) else "hfield"
+    env = dataclasses.replace(eval_env(pol, seconds, ground, noise, fall_height), eval_cfg=eval_cfg)
+    tcfg = env.terrain_cfg
+    keys, ters, command, rate, pushes = _member_inputs(pol, scenarios, episodes, seed, tcfg)
+    n = len(command)
+    m = _native_model(ground, tcfg)
+    if backend == "mjx":
+        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch)
+    else:
+        # the MJX episode's initial state (env.reset draws the joint noise from the first of three keys)
+        qpos0 = np.asarray(jax.vmap(lambda k: envlib.initial_qpos(env, jax.random.split(k, 3)[0]))(keys), np.float64)
+        jobs = [(policy_name, seconds, ground, noise, fall_height, qpos0[i], int(ters.family[i]), ters.params[i],
+                 command[i], rate[i], pushes[i], log) for i in range(n)]
+        if workers > 1:
+            with multiprocessing.get_context("spawn").Pool(workers) as pool:
+                out = pool.map(_native_job, jobs, chunksize=1)
+        else:
+            out = [_native_job(j) for j in jobs]
+        accs = metrics.Acc(*np.stack([o[0] for o in out], axis=1))
+        logs = envlib.StepLog(*(np.stack(x) for x in zip(*[_pad_log(o[1], env.n_control) for o in out]))) if log else None
+    per = metrics.finish(accs, env.ctrl.control_dt, total_mass(m), eval_cfg)
+    S, E = len(scenarios), episodes
+    eps = {k: np.asarray(v).reshape(S, E) for k, v in per.items()}
+    summaries = [metrics.summary({k: v[s] for k, v in eps.items()}) for s in range(S)]
+    if logs is not None:
+        logs = envlib.StepLog(*(np.asarray(x).reshape((S, E) + np.asarray(x).shape[1:]) for x in logs))
+    return Result(scenarios, eps, summaries, logs, time.perf_counter() - t0)
+
+
+_COMPILED: dict = {}
+
+
+def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int):
+    n = len(command)
+    chunk = min(n, max_batch)
+    mx = put_mjx(_native_model(env.ground, env.terrain_cfg))
+    fn_key = (env, chunk, log, pushes.shape[1])
+    if fn_key not in _COMPILED:
+        def batch(mx, M, mean, std, offset, keys, ters, command, rate, pushes):
+            mxb, axes = (mx, None) if env.ground == "flat" else terrain.batch_model(mx, ters, env.terrain_cfg)
+            one = lambda m, k, t, c, r, p: envlib.episode(env, m, M, mean, std, offset, k, t, c, r, p, log=log)
+            return jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0))(mxb, keys, ters, command, rate, pushes)
+
+        _COMPILED[fn_key] = jax.jit(batch)
+    fn = _COMPILED[fn_key]
+    w = pol.walker
+    outs = []
+    for lo in range(0, n, chunk):
+        idx = np.arange(lo, lo + chunk) % n  # the last chunk wraps round (same shape, no recompile)
+        take = lambda x: jnp.asarray(np.asarray(x)[idx])
+        out = fn(mx, *(jnp.asarray(a, jnp.float32) for a in w), take(keys),
+                 terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(pushes))
+        outs.append(jax.device_get(out))
+        outs[-1] = jax.tree_util.tree_map(lambda x: np.asarray(x)[: min(chunk, n - lo)], outs[-1])
+    cat = lambda *xs: np.concatenate(xs)
+    out = jax.tree_util.tree_map(cat, *outs) if len(outs) > 1 else outs[0]
+    stats, logs = out if log else (out, None)
+    return stats.metrics, logs
