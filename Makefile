@@ -42,16 +42,16 @@ sweep: $(STAMP)
 	@set -e; for seed in $(SEEDS); do \
 	  $(PY) -m mjx_digit.train --task $(TASK) --seed $$seed --run-dir $(SWEEP_DIR)/seed$$seed $(ARGS); \
 	done
-	$(PY) experiments/plot_training.py $(foreach seed,$(SEEDS),$(SWEEP_DIR)/seed$(seed)/metrics.csv) --out $(SWEEP_DIR)/curves.svg
+	$(PY) experiments/plot_training.py $(foreach seed,$(SEEDS),$(SWEEP_DIR)/seed$(seed)/metrics.csv) --out $(SWEEP_DIR)/curves.png
 
 # The training curves of the committed policies (README "Trained policies"): stair and command (and the
 # earlier slope run) from the H200 run of the three, slope from its run alone on an H100.
-figures:
-	$(PYTHON3) experiments/plot_training.py experiments/results/h200_train_all/slope_metrics.csv \
+figures: $(STAMP)
+	$(PY) experiments/plot_training.py experiments/results/h200_train_all/slope_metrics.csv \
 	  experiments/results/h200_train_all/stair_metrics.csv experiments/results/h200_train_all/command_metrics.csv \
-	  --out experiments/media/training_h200.svg
-	$(PYTHON3) experiments/plot_training.py experiments/results/h100_slope/slope_metrics.csv \
-	  --out experiments/media/training_h100_slope.svg
+	  --out experiments/media/training_h200.png
+	$(PY) experiments/plot_training.py experiments/results/h100_slope/slope_metrics.csv \
+	  --out experiments/media/training_h100_slope.png
 
 # A video of one native MuJoCo episode (README "Videos"); ARGS replaces the default, e.g.
 # `make video ARGS="--policy hand-tuned-stair --terrain stairs:0.4,0.085 --out runs/videos/stairs.mp4"`.

@@ -79,6 +79,10 @@ def _atomic(path: pathlib.Path, write) -> None:
         raise
 
 
+def write_text(path, text: str) -> None:
+    _atomic(path, lambda f: f.write(text.encode()))
+
+
 def write_json(path, obj) -> None:
     _atomic(path, lambda f: f.write((json.dumps(_clean(obj), indent=1, allow_nan=False) + "\n").encode()))
 

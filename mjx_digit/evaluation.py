@@ -132,7 +132,7 @@ def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: Terra
     cmds = [command_of(sc, pol.task) for sc in scenarios]
     command = np.repeat(np.stack([c for c, _ in cmds]), E, axis=0)
     rate = np.repeat(np.stack([r for _, r in cmds]), E, axis=0)
-    k = max(len(sc.pushes) for sc in scenarios)
+    k = max(1, max(len(sc.pushes) for sc in scenarios))  # at least one (no-push) row: one compile with or without
     pushes = np.repeat(np.stack([disturbance.pad(disturbance.parse_pushes(sc.pushes), k) for sc in scenarios]), E, axis=0)
     return keys, ters, command, rate, pushes
 
@@ -252,7 +252,9 @@ _COMPILED: dict = {}
 
 def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int):
     n = len(command)
-    chunk = min(n, max_batch)
+    # chunks of a power of two (at least 16, at most max_batch): a few sizes, so the compiled batches are
+    # reused across the calls of a sweep; the last chunk wraps round to the start
+    chunk = min(max_batch, max(16, 1 << (n - 1).bit_length()))
     mx = put_mjx(_native_model(env.ground, env.terrain_cfg))
     fn_key = (env, chunk, log, pushes.shape[1])
     if fn_key not in _COMPILED:
@@ -266,7 +268,7 @@ def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max
     w = pol.walker
     outs = []
     for lo in range(0, n, chunk):
-        idx = np.arange(lo, lo + chunk) % n  # the last chunk wraps round (same shape, no recompile)
+        idx = np.arange(lo, lo + chunk) % n
         take = lambda x: jnp.asarray(np.asarray(x)[idx])
         out = fn(mx, *(jnp.asarray(a, jnp.float32) for a in w), take(keys),
                  terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(pushes))

@@ -1,0 +1,501 @@
+"""Experiment 3 of Section V: the limits of each policy, found by bisection.
+
+For each policy (slope, stair, command; `--policies`) and each limit kind (`--kinds`), bisection over
+the kind's bracket [easy end, hard end] finds the hardest value at which at least 80 % (`--threshold`) of
+16 episodes of 20 s succeed (quick: 2 bisection steps, 2 episodes of 4 s):
+
+| kind       | scenario                                   | bracket        |
+|------------|--------------------------------------------|----------------|
+| incline    | `slope:X` at the policy's default v_x^d     | [0, 30] deg    |
+| decline    | `slope:X`                                  | [0, -30] deg   |
+| stair_up   | `stairs:0.4,X` (0.4 m treads)              | [0, 0.25] m    |
+| stair_down | `stairs:0.4,X`                             | [0, -0.25] m   |
+| forward    | flat, v_x^d = X                            | [0, 1.0] m/s   |
+| backward   | flat, v_x^d = X                            | [0, -1.0] m/s  |
+| sideways   | flat, v_x^d = 0, v_y^d = X                 | [0, 0.5] m/s   |
+| turn       | flat, v_x^d = 0, heading turning at X      | [0, 60] deg/s  |
+
+Success of one episode, per kind:
+
+- terrain kinds (incline, decline, stair_up, stair_down): the episode never fell AND the pelvis advanced
+  along the commanded heading by at least 25 % of the commanded distance v_x^d T (1.0 m for 20 s at the
+  terrain policies' 0.2 m/s; 1.5 m for the command policy's 0.3 m/s), so that standing still (or
+  shuffling in place) on a slope or in front of a riser does not count;
+- speed kinds (forward, backward, sideways): never fell AND the mean tracking error
+  |(v_x, v_y) - (v_x^d, v_y^d)| over the live steps is at most 0.15 m/s + 25 % of |(v_x^d, v_y^d)|.
+  The 0.15 m/s floor is what a well-tracked command already costs: the controller's filtered torso
+  velocity sways sideways at the stride rate and the episode starts from rest (about |v^d| of error for
+  the first ~1 s). Measured natively over 5 s (seed 0): the command policy at v_x^d = 0 gives 0.14 m/s,
+  at 0.3 m/s 0.18 m/s, the slope policy at its 0.2 m/s 0.21 m/s (over 2 s: 0.2 m/s even at v = 0),
+  so a floor of 0.1 m/s would fail every policy at the bracket's easy end. The 25 % means a command
+  counts as reached when the robot walks within about a quarter of it (at 1 m/s: within 0.4 m/s in all);
+- turn: never fell AND the mean heading error |phi^d - phi| over the live steps is at most 10 deg
+  (the commanded heading turns at X deg/s from the start, v_x^d = v_y^d = 0).
+
+The bisection (`bisect`, a pure function): the first evaluation plays both ends of every bracket. If the
+easy end fails the limit is "below lo" (no limit); if the hard end passes the limit is the hard end
+("at hi", i.e. >= hi). Otherwise each of `--steps` steps plays the midpoint of the bracket [last pass,
+first fail] and keeps the half that still straddles the threshold; the limit reported is the last value
+that passed (conservative; the first failure lies within (hi - lo) / 2^steps of it). All limits of one
+policy advance together: each step evaluates every kind's point in one batch.
+
+Ground: the terrain kinds need the heightfield, which is only TerrainConfig.length_x x width_y
+(16 m x 2 m, x in [-2, 14] m, |y| <= 1 m) with nothing outside it; a sideways walk of 20 s at 0.1 m/s, a
+backward one at 0.2 m/s or a forward one at 1 m/s would leave it and fall. So each step is one
+`evaluation.run` call per ground: the terrain kinds on the heightfield, the speed and turn kinds on the
+(infinite) plane. With `--backend both` every policy is bisected in each backend separately and the
+limits are reported side by side (sim-to-sim).
+
+Output (experiments/results/limits/, quick: limits-quick/, or --out): results.json, limits.csv, table.md
+(rows = kinds, columns = policy x backend, and the paper's figures) and limits.png (a bar per limit).
+
+    python experiments/limits.py                      # full: 6 steps, 16 episodes of 20 s (a GPU job with --backend mjx)
+    python experiments/limits.py --quick --workers 2  # CPU variant
+    python experiments/limits.py --policies slope --kinds incline,decline --backend both
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import shlex
+import sys
+import time
+from typing import Callable
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "limits"
+THRESHOLD = 0.8
+STAIR_TREAD = 0.4  # m
+MIN_PROGRESS_FRAC = 0.25  # terrain kinds: distance >= this share of v_x^d T
+TRACK_ABS = 0.15  # m/s  speed kinds: mean tracking error <= TRACK_ABS + TRACK_REL |v^d|
+TRACK_REL = 0.25
+HEADING_TOL_DEG = 10.0  # turn: mean heading error <= this
+
+
+@dataclasses.dataclass(frozen=True)
+class Kind:
+    name: str
+    label: str
+    unit: str
+    bracket: tuple  # (easy end, hard end)
+    ground: str  # "hfield" (terrain kinds) or "flat"
+    success: str  # the success definition, in words
+    paper: float | None = None  # the paper's figure (Krishna et al. 2022), None: not reported
+    paper_policy: str | None = None  # the policy the paper's figure belongs to
+
+
+_TERRAIN_OK = (f"never fell and walked >= {MIN_PROGRESS_FRAC:g} x v_x^d x T along the heading "
+               f"(1.0 m for 20 s at 0.2 m/s)")
+_SPEED_OK = f"never fell and mean |(v_x,v_y) - (v_x^d,v_y^d)| <= {TRACK_ABS:g} m/s + {TRACK_REL:g} |v^d|"
+_TURN_OK = f"never fell and mean |phi^d - phi| <= {HEADING_TOL_DEG:g} deg"
+
+KINDS = {k.name: k for k in (
+    Kind("incline", "incline (slope)", "deg", (0.0, 30.0), "hfield", _TERRAIN_OK, 25.0, "slope"),
+    Kind("decline", "decline (slope)", "deg", (0.0, -30.0), "hfield", _TERRAIN_OK, -20.0, "slope"),
+    Kind("stair_up", "stair up (0.4 m tread)", "m", (0.0, 0.25), "hfield", _TERRAIN_OK, 0.15, "stair"),
+    Kind("stair_down", "stair down (0.4 m tread)", "m", (0.0, -0.25), "hfield", _TERRAIN_OK),
+    Kind("forward", "forward v_x^d", "m/s", (0.0, 1.0), "flat", _SPEED_OK, 0.5, "command"),
+    Kind("backward", "backward v_x^d", "m/s", (0.0, -1.0), "flat", _SPEED_OK),
+    Kind("sideways", "sideways v_y^d", "m/s", (0.0, 0.5), "flat", _SPEED_OK),
+    Kind("turn", "turn in place (yaw rate)", "deg/s", (0.0, 60.0), "flat", _TURN_OK),
+)}
+POLICY_NAMES = tuple(common.POLICY)  # slope, stair, command
+
+
+# ---------------------------------------------------------------- bisection (pure, no simulation)
+
+def _as_point(r) -> dict:
+    return dict(r) if isinstance(r, dict) else {"success_rate": float(r)}
+
+
+def bisect(brackets: dict[str, tuple[float, float]], steps: int,
+           evaluate: Callable[[dict[str, float]], dict[str, object]], threshold: float = THRESHOLD) -> dict[str, dict]:
+    """Bisect every bracket (easy end, hard end) together for the hardest value whose success rate is
+    >= threshold. `evaluate({key: x, ...})` plays one batch of points and returns {key: success rate}
+    (a float in [0, 1], or a dict with "success_rate" and any extra numbers to record). It is called
+    first with both ends of every bracket (keys "<name>@lo" and "<name>@hi"), then once per step with
+    the midpoint of every bracket still open (keys "<name>"): at most steps + 1 calls in all.
+
+    Returns per name: limit (the hardest value that passed; None if the easy end failed), status
+    ("below lo", "at hi" or "bracketed"), bracket [last pass, first fail] (None where not bracketed),
+    width (its length), history [{step, x, success_rate, passed, ...extras}] in the order played."""
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1, got {steps}")
+    for name, (lo, hi) in brackets.items():
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo == hi:
+            raise ValueError(f"bracket {name} = [{lo}, {hi}] must have two different finite ends")
+    out = {n: {"limit": None, "status": None, "bracket": None, "width": None, "history": []} for n in brackets}
+
+    def record(name, step, x, r):
+        p = _as_point(r)
+        rate = float(p["success_rate"])
+        p.update(step=step, x=x, success_rate=rate, passed=bool(rate >= threshold))
+        out[name]["history"].append(p)
+        return p["passed"]
+
+    # step 0: both ends of every bracket, in one batch (keys "<name>@lo", "<name>@hi")
+    ends = {f"{n}@lo": lo for n, (lo, _) in brackets.items()} | {f"{n}@hi": hi for n, (_, hi) in brackets.items()}
+    rates = evaluate(ends)
+    open_ = {}
+    for n, (lo, hi) in brackets.items():
+        ok_lo = record(n, 0, lo, rates[f"{n}@lo"])
+        ok_hi = record(n, 0, hi, rates[f"{n}@hi"])
+        if not ok_lo:
+            out[n]["status"] = "below lo"
+        elif ok_hi:
+            out[n].update(status="at hi", limit=hi)
+        else:
+            open_[n] = [lo, hi]  # [last pass, first fail]
+    for step in range(1, steps + 1):
+        if not open_:
+            break
+        mids = {n: 0.5 * (p + f) for n, (p, f) in open_.items()}
+        rates = evaluate(mids)
+        for n, x in mids.items():
+            if record(n, step, x, rates[n]):
+                open_[n][0] = x
+            else:
+                open_[n][1] = x
+    for n, (p, f) in open_.items():
+        out[n].update(status="bracketed", limit=p, bracket=[p, f], width=abs(f - p))
+    return out
+
+
+# ---------------------------------------------------------------- simulation
+
+def scenario(kind: str, x: float):
+    from mjx_digit import evaluation
+
+    if kind in ("incline", "decline"):
+        return evaluation.Scenario(terrain=f"slope:{x:.10g}")
+    if kind in ("stair_up", "stair_down"):
+        return evaluation.Scenario(terrain=f"stairs:{STAIR_TREAD:g},{x:.10g}")
+    if kind in ("forward", "backward"):
+        return evaluation.Scenario(speed=x)
+    if kind == "sideways":
+        return evaluation.Scenario(speed=0.0, lateral=x)
+    if kind == "turn":
+        return evaluation.Scenario(speed=0.0, yaw_rate_deg_s=x)
+    raise KeyError(kind)
+
+
+def episode_success(kind: str, x: float, ep: dict, default_speed: float, seconds: float):
+    """Per-episode success (bool array) of one scenario of `kind` at `x`; ep: {metric: (E,) array}.
+    Also returns the kind's deciding metric (its name and per-episode values)."""
+    import numpy as np
+
+    alive = np.asarray(ep["success"]) > 0.5
+    if KINDS[kind].ground == "hfield":
+        metric, v = "distance_m", np.asarray(ep["distance_m"])
+        return alive & (v >= MIN_PROGRESS_FRAC * default_speed * seconds), metric, v
+    if kind == "turn":
+        metric, v = "heading_err_deg_mean", np.asarray(ep["heading_err_deg_mean"])
+        return alive & (v <= HEADING_TOL_DEG), metric, v
+    metric, v = "tracking_err_mps_mean", np.asarray(ep["tracking_err_mps_mean"])
+    return alive & (v <= TRACK_ABS + TRACK_REL * abs(x)), metric, v
+
+
+def make_evaluate(policy_file: str, backend: str, episodes: int, seconds: float, seed: int, workers: int,
+                  clock: dict, log=print):
+    """The `evaluate` of `bisect` for one policy and backend: one evaluation.run per ground per call."""
+    import numpy as np
+
+    from mjx_digit import evaluation
+
+    task = evaluation.load_policy(policy_file).task
+    v0 = evaluation.default_speed(task)
+
+    def evaluate(points: dict[str, float]) -> dict[str, dict]:
+        out = {}
+        for ground in ("hfield", "flat"):
+            keys = [k for k in points if KINDS[k.split("@")[0]].ground == ground]
+            if not keys:
+                continue
+            scs = [scenario(k.split("@")[0], points[k]) for k in keys]
+            res = evaluation.run(policy_file, scs, episodes, seconds, backend=backend, seed=seed, workers=workers)
+            clock["wall_s"] += res.wall_s
+            for s, k in enumerate(keys):
+                ep = {m: v[s] for m, v in res.episodes.items()}
+                ok, metric, vals = episode_success(k.split("@")[0], points[k], ep, v0, seconds)
+                out[k] = {"success_rate": float(np.mean(ok)), "survival_rate": float(np.mean(ep["success"])),
+                          metric: float(np.mean(vals))}  # its mean over the episodes
+            log(f"  [{backend}] " + ", ".join(f"{k}={points[k]:.4g}: {out[k]['success_rate']:.2f}" for k in keys)
+                + f"  ({res.wall_s:.1f} s)")
+        return out
+
+    return evaluate, task
+
+
+# ---------------------------------------------------------------- tables, figure, report
+
+def fmt(kind: str, x) -> str:
+    if x is None:
+        return "—"
+    unit = KINDS[kind].unit
+    digits = {"deg": 1, "m": 3, "m/s": 2, "deg/s": 1}[unit]
+    return f"{x:+.{digits}f} {unit}"
+
+
+def cell(kind: str, r: dict | None) -> str:
+    if r is None:
+        return "—"
+    lo, hi = r["history"][0]["x"], r["history"][1]["x"]
+    if r["status"] == "below lo":
+        return f"fails at {fmt(kind, lo)}"
+    if r["status"] == "at hi":
+        return f"≥ {fmt(kind, hi)}"
+    return fmt(kind, r["limit"])
+
+
+def columns(res: dict) -> list[tuple[str, str]]:
+    return [(p, b) for p in res["policies"] for b in res["backends"] if b in res["policies"][p]["limits_by_backend"]]
+
+
+def table_md(res: dict) -> str:
+    cols = columns(res)
+    head = "| limit | " + " | ".join(f"{p} ({b})" for p, b in cols) + " | paper |"
+    lines = [head, "|" + "---|" * (len(cols) + 2)]
+    for k in res["kinds"]:
+        kind = KINDS[k]
+        row = [cell(k, res["policies"][p]["limits"][k].get(b)) for p, b in cols]
+        paper = "—" if kind.paper is None else f"{fmt(k, kind.paper)} ({kind.paper_policy})"
+        lines.append(f"| {kind.label} | " + " | ".join(row) + f" | {paper} |")
+    return "\n".join(lines) + "\n"
+
+
+def csv_rows(res: dict) -> list[dict]:
+    rows = []
+    for p, b in columns(res):
+        for k in res["kinds"]:
+            r = res["policies"][p]["limits"][k][b]
+            rows.append({"policy": p, "backend": b, "kind": k, "unit": KINDS[k].unit, "limit": r["limit"],
+                         "status": r["status"], "last_pass": (r["bracket"] or [None, None])[0],
+                         "first_fail": (r["bracket"] or [None, None])[1], "width": r["width"],
+                         "points": len(r["history"]), "paper": KINDS[k].paper})
+    return rows
+
+
+def interpretation(res: dict) -> str:
+    """One line: which of the paper's figures our limits meet (the paper's policy for that figure, or
+    else the best policy present), per backend."""
+    met, missed = [], []
+    for k in res["kinds"]:
+        kind = KINDS[k]
+        if kind.paper is None:
+            continue
+        pols = [kind.paper_policy] if kind.paper_policy in res["policies"] else list(res["policies"])
+        for b in res["backends"]:
+            best = None
+            for p in pols:
+                r = res["policies"][p]["limits"][k].get(b)
+                if r is None:
+                    continue
+                v = r["limit"]
+                if best is None or (v is not None and (best[1] is None or abs(v) > abs(best[1]))):
+                    best = (p, v)
+            if best is None:
+                continue
+            p, v = best
+            where = f"{p}/{b}"
+            if v is not None and abs(v) >= abs(kind.paper) - 1e-9 and v * kind.paper > 0:
+                met.append(f"{k} ({where} {fmt(k, v)} vs {fmt(k, kind.paper)})")
+            else:
+                missed.append(f"{k} ({where} {fmt(k, v) if v is not None else 'none'} vs {fmt(k, kind.paper)})")
+    if not met and not missed:
+        return "None of the paper's four figures (incline, decline, stair up, forward speed) was measured."
+    return (f"Paper figures met: {', '.join(met) or 'none'}; not met: {', '.join(missed) or 'none'} "
+            f"({res['episodes']} episodes of {res['seconds']:g} s, >= {res['threshold']:.0%} success).")
+
+
+def plot(res: dict, path: pathlib.Path) -> None:
+    import numpy as np
+
+    kinds = list(res["kinds"])
+    ncol = min(4, len(kinds))
+    nrow = math.ceil(len(kinds) / ncol)
+    fig, axes = common.figure(nrow, ncol, figsize=(3.2 * ncol, 2.9 * nrow), squeeze=False)
+    cols = columns(res)
+    colors = {"mujoco": "tab:blue", "mjx": "tab:orange"}
+    for ax, k in zip(axes.flat, kinds):
+        kind = KINDS[k]
+        lo, hi = res["brackets"][k]
+        for i, (p, b) in enumerate(cols):
+            r = res["policies"][p]["limits"][k][b]
+            v = 0.0 if r["limit"] is None else r["limit"]
+            ax.bar(i, v, width=0.6, color=colors.get(b, "tab:gray"), alpha=0.85)
+            if r["status"] == "bracketed":  # the first failing point above the bar
+                ax.plot([i, i], r["bracket"], color="k", lw=1)
+            note = {"below lo": "fail@lo", "at hi": "≥hi"}.get(r["status"])
+            if note:
+                ax.text(i, v, note, ha="center", va="bottom" if hi > lo else "top", fontsize=7)
+        if kind.paper is not None:
+            ax.axhline(kind.paper, color="red", ls="--", lw=1, label=f"paper {kind.paper:g}")
+            ax.legend(fontsize=7, loc="best")
+        pad = 0.12 * abs(hi - lo)
+        ax.set_ylim(min(lo, hi) - (pad if hi < lo else 0.0), max(lo, hi) + (pad if hi > lo else 0.0))
+        ax.set_xlim(-0.7, len(cols) - 0.3)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xticks(np.arange(len(cols)), [f"{p}\n{b}" for p, b in cols], fontsize=7)
+        ax.set_title(f"{kind.label} [{kind.unit}]", fontsize=9)
+    for ax in list(axes.flat)[len(kinds):]:
+        ax.axis("off")
+    fig.suptitle(f"limits at >= {res['threshold']:.0%} success of {res['episodes']} x {res['seconds']:g} s "
+                 f"(blue: mujoco, orange: mjx)", fontsize=9)
+    common.save_figure(fig, path)
+
+
+def write_outputs(res: dict, out: pathlib.Path) -> None:
+    common.write_json(out / "results.json", res)
+    common.write_csv(out / "limits.csv", csv_rows(res))
+    common._atomic(out / "table.md", lambda f: f.write(table_md(res).encode()))
+    plot(res, out / "limits.png")
+
+
+def report(results_root: pathlib.Path) -> str:
+    """The markdown section of this experiment for the results report: the table, the figure, one line
+    of interpretation and the command; from <results_root>/limits, else limits-quick."""
+    results_root = pathlib.Path(results_root)
+    lines = ["## Limits (Section V, experiment 3)", ""]
+    for folder in (NAME, f"{NAME}-quick"):
+        f = results_root / folder / "results.json"
+        if f.exists():
+            break
+    else:
+        return "\n".join(lines + [f"No results: run `python experiments/{NAME}.py` (or `--quick`); "
+                                  f"neither {results_root / NAME} nor {results_root / (NAME + '-quick')} has results.json.", ""])
+    res = json.loads(f.read_text())
+    if folder.endswith("-quick"):
+        lines += ["*Quick variant (the full run's folder is missing): few episodes and steps, indicative only.*", ""]
+    if not res.get("complete", True):
+        lines += ["*Partial: the run was cut short; the columns present are complete.*", ""]
+    lines += [f"Hardest value at >= {res['threshold']:.0%} success of {res['episodes']} episodes of {res['seconds']:g} s, "
+              f"after {res['steps']} bisection steps. Success: terrain: {_TERRAIN_OK}; speed: {_SPEED_OK}; turn: {_TURN_OK}.",
+              "", table_md(res), f"![limits]({folder}/limits.png)", "", interpretation(res), "",
+              f"Made by `{res['command']}`.", ""]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- command line
+
+def _parse_bracket(text: str) -> tuple[str, tuple[float, float]]:
+    name, sep, body = text.partition("=")
+    parts = body.split(",")
+    if not sep or len(parts) != 2:
+        raise ValueError(f"--bracket {text!r}: expected KIND=LO,HI")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ValueError(f"--bracket {text!r}: LO and HI must be numbers") from None
+    return name.strip(), (lo, hi)
+
+
+def main(argv=None) -> int:
+    p = common.parser(NAME, __doc__)
+    p.add_argument("--policies", default=",".join(POLICY_NAMES),
+                   help="comma list of slope, stair, command (experiments/policies/) or hand-tuned-<task>")
+    p.add_argument("--kinds", default=",".join(KINDS), help=f"comma list of {', '.join(KINDS)}")
+    p.add_argument("--steps", type=int, default=None, help="bisection steps after the end check (default 6, quick 2)")
+    p.add_argument("--episodes", type=int, default=None, help="episodes per point (default 16, quick 2)")
+    p.add_argument("--seconds", type=float, default=None, help="episode length (default 20, quick 4)")
+    p.add_argument("--threshold", type=float, default=THRESHOLD, help="success rate a point needs (default 0.8)")
+    p.add_argument("--bracket", action="append", default=[], metavar="KIND=LO,HI",
+                   help="override a kind's bracket (easy end LO, hard end HI); repeatable")
+    args = p.parse_args(argv)
+    steps = args.steps if args.steps is not None else (2 if args.quick else 6)
+    episodes = args.episodes if args.episodes is not None else (2 if args.quick else 16)
+    seconds = args.seconds if args.seconds is not None else (4.0 if args.quick else 20.0)
+
+    # --- validate everything before anything runs or is written
+    from mjx_digit import evaluation
+
+    policies = [s.strip() for s in args.policies.split(",") if s.strip()]
+    known = POLICY_NAMES + tuple(n for n in evaluation.POLICIES if n != "stand")
+    for pol in policies:
+        if pol not in known:
+            common.fail(f"unknown policy {pol!r} in --policies: expected one of {', '.join(known)}")
+    if not policies or len(set(policies)) != len(policies):
+        common.fail(f"--policies {args.policies!r}: give each policy once, at least one")
+    kinds = [s.strip() for s in args.kinds.split(",") if s.strip()]
+    for k in kinds:
+        if k not in KINDS:
+            common.fail(f"unknown kind {k!r} in --kinds: expected one of {', '.join(KINDS)}")
+    if not kinds or len(set(kinds)) != len(kinds):
+        common.fail(f"--kinds {args.kinds!r}: give each kind once, at least one")
+    brackets = {k: KINDS[k].bracket for k in kinds}
+    for text in args.bracket:
+        try:
+            k, b = _parse_bracket(text)
+        except ValueError as e:
+            common.fail(str(e))
+        if k not in KINDS:
+            common.fail(f"--bracket {text!r}: unknown kind {k!r}")
+        if k not in brackets:
+            common.fail(f"--bracket {text!r}: kind {k!r} is not in --kinds")
+        brackets[k] = b
+    for k, (lo, hi) in brackets.items():
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo == hi:
+            common.fail(f"bracket of {k} = [{lo:g}, {hi:g}]: its ends must be finite and different")
+        for x in (lo, hi):
+            try:
+                scenario(k, x).check()
+            except ValueError as e:
+                common.fail(f"bracket of {k} = [{lo:g}, {hi:g}]: {e}")
+    if steps < 1:
+        common.fail(f"--steps {steps}: at least 1 bisection step")
+    if episodes < 1 or not (seconds > 0 and math.isfinite(seconds)):
+        common.fail(f"--episodes {episodes} / --seconds {seconds}: need >= 1 episode of > 0 s")
+    if not 0 < args.threshold <= 1:
+        common.fail(f"--threshold {args.threshold}: must be in (0, 1]")
+    if args.workers < 1:
+        common.fail(f"--workers {args.workers}: at least 1")
+    files = {pol: common.POLICY.get(pol, pol) for pol in policies}
+    for pol, f in files.items():
+        if f.endswith(".npz") and not os.path.exists(f):
+            common.fail(f"policy file {f} is missing")
+
+    out = common.out_dir(args, NAME)
+    res = {
+        "experiment": NAME, "complete": False,
+        "command": "python experiments/limits.py" + ("".join(" " + shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))),
+        "quick": args.quick, "steps": steps, "episodes": episodes, "seconds": seconds, "threshold": args.threshold,
+        "seed": args.seed, "backends": list(common.backends(args)), "kinds": kinds,
+        "brackets": {k: list(b) for k, b in brackets.items()},
+        "success": {k: KINDS[k].success for k in kinds},
+        "units": {k: KINDS[k].unit for k in kinds},
+        "paper": {k: {"value": KINDS[k].paper, "policy": KINDS[k].paper_policy} for k in kinds},
+        "policies": {},
+    }
+    t_all = time.perf_counter()
+    for pol in policies:
+        entry = res["policies"][pol] = {"file": os.path.relpath(files[pol], common.ROOT) if files[pol].endswith(".npz") else files[pol],
+                                        "task": None, "wall_s": {}, "limits_by_backend": [],
+                                        "limits": {k: {} for k in kinds}}
+        for backend in res["backends"]:
+            print(f"{pol} ({backend}): bisecting {', '.join(kinds)}", flush=True)
+            clock = {"wall_s": 0.0}
+            evaluate, task = make_evaluate(files[pol], backend, episodes, seconds, args.seed, args.workers, clock)
+            entry["task"] = task
+            found = bisect(brackets, steps, evaluate, args.threshold)
+            for k, r in found.items():
+                entry["limits"][k][backend] = r | {"success": KINDS[k].success}
+                print(f"  {k}: {cell(k, r)}", flush=True)
+            entry["wall_s"][backend] = clock["wall_s"]
+            entry["limits_by_backend"].append(backend)
+            write_outputs(res, out)  # after every policy x backend: a run cut short keeps what it finished
+    res["complete"] = True
+    res["total_wall_s"] = time.perf_counter() - t_all
+    write_outputs(res, out)
+    print(table_md(res))
+    print(interpretation(res))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

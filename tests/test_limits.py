@@ -1,0 +1,101 @@
+"""experiments/limits.py: the bisection on a synthetic success function, a tiny native run end to end
+(results.json, limits.csv, table.md, limits.png, report) and bad input (exit 2, nothing written)."""
+
+import json
+import math
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+SCRIPT = REPO / "experiments" / "limits.py"
+sys.path.insert(0, str(SCRIPT.parent))
+
+import limits  # noqa: E402
+
+
+def _synthetic(threshold_x, calls):
+    """Success rate 1 below threshold_x (in the bracket's direction, |x| < |threshold_x|), else 0."""
+    def evaluate(points):
+        calls.append(dict(points))
+        return {k: (1.0 if abs(x) < abs(threshold_x) else 0.0) for k, x in points.items()}
+    return evaluate
+
+
+@pytest.mark.parametrize("steps", [1, 3, 6, 10])
+def test_bisect_finds_threshold(steps):
+    calls = []
+    out = limits.bisect({"up": (0.0, 30.0), "down": (0.0, -30.0)}, steps, _synthetic(13.3, calls))
+    assert len(calls) == steps + 1  # the end check, then one batch per step for all brackets together
+    assert set(calls[0]) == {"up@lo", "up@hi", "down@lo", "down@hi"}
+    assert all(set(c) == {"up", "down"} for c in calls[1:])
+    for name, sign in (("up", 1), ("down", -1)):
+        r = out[name]
+        width = 30.0 / 2**steps
+        assert r["status"] == "bracketed" and math.isclose(r["width"], width)
+        p, f = r["bracket"]
+        assert abs(p) < 13.3 <= abs(f) and math.isclose(abs(f - p), width)
+        assert r["limit"] == p and abs(sign * 13.3 - r["limit"]) <= width
+        assert len(r["history"]) == steps + 2 and r["history"][0]["x"] == 0.0
+        assert all(0.0 <= h["success_rate"] <= 1.0 and isinstance(h["passed"], bool) for h in r["history"])
+
+
+def test_bisect_ends_and_extras():
+    calls = []
+    out = limits.bisect({"easy": (0.0, 1.0), "hard": (5.0, 10.0)}, 6, _synthetic(3.0, calls))
+    assert out["hard"]["status"] == "below lo" and out["hard"]["limit"] is None
+    assert out["easy"]["status"] == "at hi" and out["easy"]["limit"] == 1.0
+    assert len(calls) == 1  # nothing left open: no further batches
+    # threshold on the success rate and extra numbers recorded
+    out = limits.bisect({"a": (0.0, 1.0)}, 4, lambda pts: {k: {"success_rate": 0.8 if x <= 0.5 else 0.75, "m": x}
+                                                           for k, x in pts.items()})
+    assert out["a"]["limit"] == 0.5 and all("m" in h for h in out["a"]["history"])
+    for bad in ({"a": (1.0, 1.0)}, {"a": (0.0, math.nan)}):
+        with pytest.raises(ValueError):
+            limits.bisect(bad, 2, lambda pts: {})
+    with pytest.raises(ValueError):
+        limits.bisect({"a": (0.0, 1.0)}, 0, lambda pts: {})
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, cwd=REPO, timeout=300)
+
+
+def test_tiny_run(tmp_path):
+    out = tmp_path / "limits"
+    p = _run("--policies", "slope", "--kinds", "incline", "--steps", "1", "--episodes", "1", "--seconds", "2",
+             "--backend", "mujoco", "--workers", "1", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    res = json.loads((out / "results.json").read_text())
+    assert res["complete"] and res["episodes"] == 1 and res["seconds"] == 2.0 and res["steps"] == 1
+    r = res["policies"]["slope"]["limits"]["incline"]["mujoco"]
+    lo, hi = res["brackets"]["incline"]
+    assert r["status"] in ("below lo", "at hi", "bracketed") and r["success"]
+    if r["limit"] is not None:
+        assert min(lo, hi) <= r["limit"] <= max(lo, hi)
+    assert 2 <= len(r["history"]) <= 3
+    assert all(0.0 <= h["success_rate"] <= 1.0 for h in r["history"])
+    assert res["policies"]["slope"]["wall_s"]["mujoco"] > 0 and "limits.py" in res["command"]
+    assert (out / "limits.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "limits.csv").read_text().startswith("policy,backend,kind")
+    assert "| incline (slope) |" in (out / "table.md").read_text()
+    md = limits.report(tmp_path)
+    assert "![limits](limits/limits.png)" in md and "Paper figures met" in md and "| incline (slope) |" in md
+    assert "No results" in limits.report(tmp_path / "nowhere")
+
+
+@pytest.mark.parametrize("args", [
+    ["--policies", "slope,walker"],
+    ["--kinds", "incline,jump"],
+    ["--kinds", "incline", "--bracket", "incline=5,5"],
+    ["--kinds", "incline", "--bracket", "incline=0,45"],
+    ["--steps", "0"],
+    ["--episodes", "0"],
+])
+def test_bad_input(tmp_path, args):
+    out = tmp_path / "out"
+    p = _run(*args, "--out", str(out))
+    assert p.returncode == 2 and "error:" in p.stderr
+    assert not out.exists()
