@@ -7,7 +7,8 @@ TEST_TIMEOUT ?= 900
 # Extra arguments for the bench and the main job, e.g. `make bench-physics ARGS="--model humanoid 128"`.
 ARGS         ?=
 
-.PHONY: install test bench-physics train sweep figures video clean
+.PHONY: install test bench-physics train sweep figures video clean \
+	slope-sweep velocity cot limits pushes report slope-sweep-quick velocity-quick cot-quick limits-quick pushes-quick report-quick
 
 install: $(STAMP)
 
@@ -70,6 +71,42 @@ video: $(STAMP)
 	  fi; \
 	fi
 	$(PY) -m mjx_digit.render $(or $(ARGS),$(VIDEO_DEFAULT))
+
+# Section V of the paper on the committed policies (experiments/results/<name>/, REPORT.md). The full
+# runs play MJX and native MuJoCo side by side (BACKEND=both: a GPU job, minutes; see README "Section V");
+# the *-quick variants play a few short native episodes on a CPU into <name>-quick/.
+BACKEND ?= both
+WORKERS ?= $(shell nproc)
+EXP_ARGS = --backend $(BACKEND) --workers $(WORKERS) $(ARGS)
+QUICK_ARGS = --quick --backend mujoco --workers $(WORKERS) $(ARGS)
+slope-sweep: $(STAMP)
+	$(PY) experiments/sweeps.py slope-sweep $(EXP_ARGS)
+velocity: $(STAMP)
+	$(PY) experiments/sweeps.py velocity $(EXP_ARGS)
+cot: $(STAMP)
+	$(PY) experiments/sweeps.py cot $(EXP_ARGS)
+limits: $(STAMP)
+	$(PY) experiments/limits.py $(EXP_ARGS)
+pushes: $(STAMP)
+	$(PY) experiments/pushes.py recovery $(EXP_ARGS)
+	$(PY) experiments/pushes.py portrait $(EXP_ARGS)
+	$(PY) experiments/pushes.py stair-actions $(EXP_ARGS)
+report: slope-sweep velocity cot limits pushes
+	$(PY) experiments/report.py
+slope-sweep-quick: $(STAMP)
+	$(PY) experiments/sweeps.py slope-sweep $(QUICK_ARGS)
+velocity-quick: $(STAMP)
+	$(PY) experiments/sweeps.py velocity $(QUICK_ARGS)
+cot-quick: $(STAMP)
+	$(PY) experiments/sweeps.py cot $(QUICK_ARGS)
+limits-quick: $(STAMP)
+	$(PY) experiments/limits.py $(QUICK_ARGS)
+pushes-quick: $(STAMP)
+	$(PY) experiments/pushes.py recovery $(QUICK_ARGS)
+	$(PY) experiments/pushes.py portrait $(QUICK_ARGS)
+	$(PY) experiments/pushes.py stair-actions $(QUICK_ARGS)
+report-quick: slope-sweep-quick velocity-quick cot-quick limits-quick pushes-quick
+	$(PY) experiments/report.py
 
 clean:
 	rm -rf .jax_cache .pytest_cache build *.egg-info

@@ -218,7 +218,10 @@ def make_evaluate(policy_file: str, backend: str, episodes: int, seconds: float,
             if not keys:
                 continue
             scs = [scenario(k.split("@")[0], points[k]) for k in keys]
-            res = evaluation.run(policy_file, scs, episodes, seconds, backend=backend, seed=seed, workers=workers)
+            # every step of a ground batches at most both ends of its kinds: one MJX compile per ground
+            n_kinds = sum(1 for kind in KINDS if KINDS[kind].ground == ground)
+            res = evaluation.run(policy_file, scs, episodes, seconds, backend=backend, seed=seed, workers=workers,
+                                 min_batch=2 * n_kinds * episodes)
             clock["wall_s"] += res.wall_s
             for s, k in enumerate(keys):
                 ep = {m: v[s] for m, v in res.episodes.items()}

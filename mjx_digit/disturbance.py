@@ -20,6 +20,7 @@ import numpy as np
 DEFAULT_AT_S = 2.0  # s: the default start, once the gait has settled from the stand
 MAX_FORCE_N = 2000.0  # a bigger force is a typo, not an experiment
 FIELDS = ("force_n", "seconds", "direction_deg", "at_s")
+EPS_S = 1e-6  # s, far below any timestep
 
 
 class PushSpecError(ValueError):
@@ -71,7 +72,10 @@ def force(pushes, t, yaw, xp):
     sum of the pushes active at t (start <= t < start + duration)."""
     if pushes.shape[0] == 0:
         return xp.zeros(3)
-    on = (t >= pushes[:, 3]) & (t < pushes[:, 3] + pushes[:, 1])
+    # the window's ends a microsecond early: pushes are float32, and 1.2 s as 1.0 + 0.2 in float32 is
+    # 1.2000000477, which would let a push of a whole number of steps act for one substep more
+    start, end = pushes[:, 3] - EPS_S, pushes[:, 3] + pushes[:, 1] - EPS_S
+    on = (t >= start) & (t < end)
     angle = yaw + pushes[:, 2] * (math.pi / 180.0)
     f = xp.where(on, pushes[:, 0], 0.0)
     return xp.stack([xp.sum(f * xp.cos(angle)), xp.sum(f * xp.sin(angle)), 0.0 * xp.sum(f)])

@@ -117,7 +117,7 @@ def _initial_command(env: Env, key):
     return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=min(hi, lo + env.env.command_dvx)), 0.0, 0.0])
 
 
-def _next_command(env: Env, command, rate, t, key):
+def _next_command(env: Env, command, t, key, rate=0.0):
     """Command task in training: every command_period a new (v_x^d, v_y^d, phi^d), each change bounded
     (Section V-A). Otherwise the command moves at its constant rate (zero in training; evaluation turns
     the heading this way)."""
@@ -206,7 +206,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
     robot = state.from_mjx(ix, d)
     key, k_cmd = jax.random.split(s.key)
-    command = _next_command(env, s.command, s.command_rate, s.t + 1, k_cmd)
+    command = _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate)
     gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
     pos = d.qpos[0:3]
     height = pos[2] - _terrain_height(env, s.terrain, pos)

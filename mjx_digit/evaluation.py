@@ -203,8 +203,9 @@ def _pad_log(lg, n):
 
 def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds: float, backend: str = "mjx",
         seed: int = 0, noise: float = 0.02, fall_height: float | None = None, log: bool = False, workers: int = 1,
-        max_batch: int = 4096, eval_cfg: EvalConfig = EvalConfig()) -> Result:
-    """Play `episodes` episodes of `seconds` of each scenario with the policy; see the module docstring."""
+        max_batch: int = 4096, min_batch: int = 16, eval_cfg: EvalConfig = EvalConfig()) -> Result:
+    """Play `episodes` episodes of `seconds` of each scenario with the policy; see the module docstring.
+    MJX plays chunks of a power of two members between min_batch and max_batch (one compile per size)."""
     import time
 
     if backend not in BACKENDS:
@@ -225,7 +226,7 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     n = len(command)
     m = _native_model(ground, tcfg)
     if backend == "mjx":
-        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch)
+        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch, min_batch)
     else:
         # the MJX episode's initial state (env.reset draws the joint noise from the first of three keys)
         qpos0 = np.asarray(jax.vmap(lambda k: envlib.initial_qpos(env, jax.random.split(k, 3)[0]))(keys), np.float64)
@@ -250,11 +251,12 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
 _COMPILED: dict = {}
 
 
-def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int):
+def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int, min_batch: int):
     n = len(command)
-    # chunks of a power of two (at least 16, at most max_batch): a few sizes, so the compiled batches are
-    # reused across the calls of a sweep; the last chunk wraps round to the start
-    chunk = min(max_batch, max(16, 1 << (n - 1).bit_length()))
+    # chunks of a power of two (at least min_batch, at most max_batch): a few sizes, so the compiled
+    # batches are reused across the calls of a sweep (a bisection: pass its largest call's size as
+    # min_batch and every step reuses one compile); the last chunk wraps round to the start
+    chunk = min(max_batch, max(min_batch, 1 << (n - 1).bit_length()))
     mx = put_mjx(_native_model(env.ground, env.terrain_cfg))
     fn_key = (env, chunk, log, pushes.shape[1])
     if fn_key not in _COMPILED:
