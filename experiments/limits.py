@@ -21,14 +21,12 @@ Success of one episode, per kind:
   along the commanded heading by at least 25 % of the commanded distance v_x^d T (1.0 m for 20 s at the
   terrain policies' 0.2 m/s; 1.5 m for the command policy's 0.3 m/s), so that standing still (or
   shuffling in place) on a slope or in front of a riser does not count;
-- speed kinds (forward, backward, sideways): never fell AND the mean tracking error
-  |(v_x, v_y) - (v_x^d, v_y^d)| over the live steps is at most 0.15 m/s + 25 % of |(v_x^d, v_y^d)|.
-  The 0.15 m/s floor is what a well-tracked command already costs: the controller's filtered torso
-  velocity sways sideways at the stride rate and the episode starts from rest (about |v^d| of error for
-  the first ~1 s). Measured natively over 5 s (seed 0): the command policy at v_x^d = 0 gives 0.14 m/s,
-  at 0.3 m/s 0.18 m/s, the slope policy at its 0.2 m/s 0.21 m/s (over 2 s: 0.2 m/s even at v = 0),
-  so a floor of 0.1 m/s would fail every policy at the bracket's easy end. The 25 % means a command
-  counts as reached when the robot walks within about a quarter of it (at 1 m/s: within 0.4 m/s in all);
+- speed kinds (forward, backward, sideways): never fell AND the mean velocity reached the command: the
+  mean over the live steps of the commanded component (v_x for forward/backward, v_y for sideways, in the
+  heading frame, as the controller filters it) within 0.05 m/s + 25 % of |X| of the command X. The mean
+  velocity rather than the mean error |v - v^d|: the error's mean also holds the stride's sideways sway
+  (about 0.1-0.15 m/s of it at any command, measured natively over 5 s), the mean velocity only what was
+  reached; the first second from rest costs about 5 % of a 20 s mean;
 - turn: never fell AND the mean heading error |phi^d - phi| over the live steps is at most 10 deg
   (the commanded heading turns at X deg/s from the start, v_x^d = v_y^d = 0).
 
@@ -56,6 +54,7 @@ Output (experiments/results/limits/, quick: limits-quick/, or --out): results.js
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import json
 import math
@@ -63,6 +62,7 @@ import os
 import pathlib
 import shlex
 import sys
+import threading
 import time
 from typing import Callable
 
@@ -73,7 +73,7 @@ NAME = "limits"
 THRESHOLD = 0.8
 STAIR_TREAD = 0.4  # m
 MIN_PROGRESS_FRAC = 0.25  # terrain kinds: distance >= this share of v_x^d T
-TRACK_ABS = 0.15  # m/s  speed kinds: mean tracking error <= TRACK_ABS + TRACK_REL |v^d|
+TRACK_ABS = 0.05  # m/s  speed kinds: |mean v - v^d| <= TRACK_ABS + TRACK_REL |v^d| (the commanded component)
 TRACK_REL = 0.25
 HEADING_TOL_DEG = 10.0  # turn: mean heading error <= this
 
@@ -92,7 +92,7 @@ class Kind:
 
 _TERRAIN_OK = (f"never fell and walked >= {MIN_PROGRESS_FRAC:g} x v_x^d x T along the heading "
                f"(1.0 m for 20 s at 0.2 m/s)")
-_SPEED_OK = f"never fell and mean |(v_x,v_y) - (v_x^d,v_y^d)| <= {TRACK_ABS:g} m/s + {TRACK_REL:g} |v^d|"
+_SPEED_OK = f"never fell and |mean v - v^d| <= {TRACK_ABS:g} m/s + {TRACK_REL:g} |v^d| (commanded component)"
 _TURN_OK = f"never fell and mean |phi^d - phi| <= {HEADING_TOL_DEG:g} deg"
 
 KINDS = {k.name: k for k in (
@@ -197,8 +197,9 @@ def episode_success(kind: str, x: float, ep: dict, default_speed: float, seconds
     if kind == "turn":
         metric, v = "heading_err_deg_mean", np.asarray(ep["heading_err_deg_mean"])
         return alive & (v <= HEADING_TOL_DEG), metric, v
-    metric, v = "tracking_err_mps_mean", np.asarray(ep["tracking_err_mps_mean"])
-    return alive & (v <= TRACK_ABS + TRACK_REL * abs(x)), metric, v
+    metric = "vy_mean_mps" if kind == "sideways" else "vx_mean_mps"
+    v = np.asarray(ep[metric])
+    return alive & (np.abs(v - x) <= TRACK_ABS + TRACK_REL * abs(x)), metric, v
 
 
 def make_evaluate(policy_file: str, backend: str, episodes: int, seconds: float, seed: int, workers: int,
@@ -407,6 +408,8 @@ def main(argv=None) -> int:
     p.add_argument("--episodes", type=int, default=None, help="episodes per point (default 16, quick 2)")
     p.add_argument("--seconds", type=float, default=None, help="episode length (default 20, quick 4)")
     p.add_argument("--threshold", type=float, default=THRESHOLD, help="success rate a point needs (default 0.8)")
+    p.add_argument("--parallel", action="store_true",
+                   help="bisect every policy x backend at once (threads; native episodes on --workers processes each)")
     p.add_argument("--bracket", action="append", default=[], metavar="KIND=LO,HI",
                    help="override a kind's bracket (easy end LO, hard end HI); repeatable")
     args = p.parse_args(argv)
@@ -476,21 +479,33 @@ def main(argv=None) -> int:
     }
     t_all = time.perf_counter()
     for pol in policies:
-        entry = res["policies"][pol] = {"file": os.path.relpath(files[pol], common.ROOT) if files[pol].endswith(".npz") else files[pol],
-                                        "task": None, "wall_s": {}, "limits_by_backend": [],
-                                        "limits": {k: {} for k in kinds}}
-        for backend in res["backends"]:
-            print(f"{pol} ({backend}): bisecting {', '.join(kinds)}", flush=True)
-            clock = {"wall_s": 0.0}
-            evaluate, task = make_evaluate(files[pol], backend, episodes, seconds, args.seed, args.workers, clock)
+        res["policies"][pol] = {"file": os.path.relpath(files[pol], common.ROOT) if files[pol].endswith(".npz") else files[pol],
+                                "task": None, "wall_s": {}, "limits_by_backend": [], "limits": {k: {} for k in kinds}}
+    lock = threading.Lock()
+
+    def run_pair(pol: str, backend: str) -> None:
+        entry = res["policies"][pol]
+        print(f"{pol} ({backend}): bisecting {', '.join(kinds)}", flush=True)
+        clock = {"wall_s": 0.0}
+        evaluate, task = make_evaluate(files[pol], backend, episodes, seconds, args.seed, args.workers, clock)
+        found = bisect(brackets, steps, evaluate, args.threshold)
+        with lock:
             entry["task"] = task
-            found = bisect(brackets, steps, evaluate, args.threshold)
             for k, r in found.items():
                 entry["limits"][k][backend] = r | {"success": KINDS[k].success}
-                print(f"  {k}: {cell(k, r)}", flush=True)
+                print(f"  {pol} ({backend}) {k}: {cell(k, r)}", flush=True)
             entry["wall_s"][backend] = clock["wall_s"]
             entry["limits_by_backend"].append(backend)
             write_outputs(res, out)  # after every policy x backend: a run cut short keeps what it finished
+
+    pairs = [(pol, b) for pol in policies for b in res["backends"]]
+    if args.parallel:  # every policy x backend at once (a GPU host: MJX on the card, native on the cores)
+        with concurrent.futures.ThreadPoolExecutor(len(pairs)) as pool:
+            for f in [pool.submit(run_pair, *pb) for pb in pairs]:
+                f.result()
+    else:
+        for pb in pairs:
+            run_pair(*pb)
     res["complete"] = True
     res["total_wall_s"] = time.perf_counter() - t_all
     write_outputs(res, out)

@@ -274,7 +274,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
         m = metrics.update(
             acc[3], counts, s2.fell, rpy=s2.robot.rpy, heading_err=gait.heading_error(s2.command, s2.robot.rpy[2], jnp),
             height_err=pos[2] - _terrain_height(env, s2.terrain, pos) - env.nominal_height, along=along,
-            vel_err=jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2]), work_abs=s2.work[0], work_pos=s2.work[1],
+            vel=s2.gait.vel[0:2], vel_err=jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2]), work_abs=s2.work[0], work_pos=s2.work[1],
             cfg=env.eval_cfg, xp=jnp)
         acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w, m)
         out = s2.reward

@@ -20,7 +20,8 @@ A control step counts ("live") when the robot had not fallen before it and has n
   mass, g gravity and d the distance walked; `cot_pos` counts positive work only (max(tau_j qdot_j, 0)),
   the variant for drives that cannot recover energy. Undefined (NaN) when d < EvalConfig.cot_min_distance;
 - command tracking: |(v_x, v_y) - (v_x^d, v_y^d)| in the heading frame (the controller's filtered torso
-  velocity) and |e_phi|, mean and worst over live steps.
+  velocity) and |e_phi|, mean and worst over live steps; and the mean (v_x, v_y) itself, which says
+  whether the commanded velocity was reached on average (the error's mean also holds the stride's sway).
 """
 
 from __future__ import annotations
@@ -54,20 +55,22 @@ class Acc(NamedTuple):
     vel_err_max: object
     heading_err_sum: object  # rad summed over live steps
     heading_err_max: object
+    vx_sum: object  # m/s, heading-frame velocity (v_x, v_y) summed over live steps
+    vy_sum: object
 
 
 def init(xp) -> Acc:
     z = xp.asarray(0.0)
-    return Acc(z, xp.asarray(False), *([z] * 16))
+    return Acc(z, xp.asarray(False), *([z] * 18))
 
 
-def update(acc: Acc, live, fell, *, rpy, heading_err, height_err, along, vel_err, work_abs, work_pos,
+def update(acc: Acc, live, fell, *, rpy, heading_err, height_err, along, vel, vel_err, work_abs, work_pos,
            cfg: EvalConfig, xp) -> Acc:
     """One control step. live: the step counts (see the module docstring); fell: the robot has fallen by
     the end of this step; rpy: torso roll, pitch, yaw (rad); heading_err: e_phi (rad); height_err: pelvis
     height above the terrain minus the nominal height (m); along: distance from the start along the
-    commanded heading (m); vel_err: |(v_x, v_y) - (v_x^d, v_y^d)| (m/s); work_abs, work_pos: the motors'
-    work during the step (J, see `power`)."""
+    commanded heading (m); vel: (v_x, v_y) in the heading frame (m/s); vel_err: |(v_x, v_y) - (v_x^d,
+    v_y^d)| (m/s); work_abs, work_pos: the motors' work during the step (J, see `power`)."""
     w = xp.where(live, 1.0, 0.0)
     roll, pitch, yaw, h = xp.abs(rpy[0]), xp.abs(rpy[1]), xp.abs(heading_err), xp.abs(height_err)
     in_r = roll <= math.radians(cfg.roll_band_deg)
@@ -97,6 +100,8 @@ def update(acc: Acc, live, fell, *, rpy, heading_err, height_err, along, vel_err
         vel_err_max=mx(acc.vel_err_max, vel_err),
         heading_err_sum=acc.heading_err_sum + w * yaw,
         heading_err_max=mx(acc.heading_err_max, yaw),
+        vx_sum=acc.vx_sum + w * vel[0],
+        vy_sum=acc.vy_sum + w * vel[1],
     )
 
 
@@ -111,7 +116,7 @@ def power(torque, qvel, xp):
 EPISODE_KEYS = ("success", "steps", "distance_m", "speed_mps", "roll_deg_max", "pitch_deg_max", "yaw_err_deg_max",
                 "height_err_m_max", "in_band_frac", "in_roll_frac", "in_pitch_frac", "in_yaw_frac", "in_height_frac",
                 "cot", "cot_pos", "tracking_err_mps_mean", "tracking_err_mps_max", "heading_err_deg_mean",
-                "heading_err_deg_max")
+                "heading_err_deg_max", "vx_mean_mps", "vy_mean_mps")
 
 
 def finish(acc: Acc, control_dt: float, mass: float, cfg: EvalConfig = EvalConfig()) -> dict[str, np.ndarray]:
@@ -141,6 +146,8 @@ def finish(acc: Acc, control_dt: float, mass: float, cfg: EvalConfig = EvalConfi
             "tracking_err_mps_max": a.vel_err_max,
             "heading_err_deg_mean": np.rad2deg(a.heading_err_sum / steps),
             "heading_err_deg_max": np.rad2deg(a.heading_err_max),
+            "vx_mean_mps": a.vx_sum / steps,
+            "vy_mean_mps": a.vy_sum / steps,
         }
     return out
 
@@ -178,4 +185,6 @@ def summary(ep: dict[str, np.ndarray]) -> dict[str, float | None]:
         "tracking_err_mps_max": float(np.max(ep["tracking_err_mps_max"])),
         "heading_err_deg_mean": float(np.mean(ep["heading_err_deg_mean"])),
         "heading_err_deg_max": float(np.max(ep["heading_err_deg_max"])),
+        "vx_mean_mps": float(np.mean(ep["vx_mean_mps"])),
+        "vy_mean_mps": float(np.mean(ep["vy_mean_mps"])),
     }

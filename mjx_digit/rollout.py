@@ -144,7 +144,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         acc = metrics.update(
             acc, live, fell, rpy=robot.rpy, heading_err=gait.heading_error(command, robot.rpy[2], np),
             height_err=height - env.nominal_height, along=float(np.dot(pos[0:2] - start, heading)),
-            vel_err=float(np.linalg.norm(command[0:2] - gs.vel[0:2])), work_abs=work_abs if not nan else 0.0,
+            vel=gs.vel[0:2], vel_err=float(np.linalg.norm(command[0:2] - gs.vel[0:2])), work_abs=work_abs if not nan else 0.0,
             work_pos=work_pos if not nan else 0.0, cfg=env.eval_cfg, xp=np)
         if log:
             logs.append(StepLog(pos=pos, height=height, rpy=robot.rpy, command=command.copy(), action=a,

@@ -25,7 +25,7 @@ def _trajectory(T=200, fall_at=None):
         rows.append(dict(
             rpy=np.radians([1.0 if t % 2 == 0 else 2.0, 3.0, 0.0]),
             heading_err=math.radians(6.0 if t >= T - 10 else 0.0),
-            height_err=0.01, along=0.25 * DT * (t + 1), vel_err=0.1,
+            height_err=0.01, along=0.25 * DT * (t + 1), vel=np.array([0.25, -0.05 if t % 2 else 0.05]), vel_err=0.1,
             work_abs=24.0 * DT, work_pos=18.0 * DT, fell=fell))
     return rows
 
@@ -36,8 +36,8 @@ def _run(rows, xp):
         was = not fell
         fell = fell or r["fell"]
         acc = metrics.update(acc, was and not fell, fell, rpy=xp.asarray(r["rpy"]), heading_err=r["heading_err"],
-                             height_err=r["height_err"], along=r["along"], vel_err=r["vel_err"], work_abs=r["work_abs"],
-                             work_pos=r["work_pos"], cfg=CFG, xp=xp)
+                             height_err=r["height_err"], along=r["along"], vel=xp.asarray(r["vel"]), vel_err=r["vel_err"],
+                             work_abs=r["work_abs"], work_pos=r["work_pos"], cfg=CFG, xp=xp)
     return metrics.finish(acc, DT, MASS, CFG)
 
 
@@ -55,6 +55,7 @@ def test_metrics_of_a_known_walk():
     assert m["cot"] == pytest.approx(24.0 * 1.6 / (MASS * 9.81 * 0.4))
     assert m["cot_pos"] == pytest.approx(18.0 * 1.6 / (MASS * 9.81 * 0.4))
     assert m["tracking_err_mps_mean"] == pytest.approx(0.1) and m["tracking_err_mps_max"] == pytest.approx(0.1)
+    assert m["vx_mean_mps"] == pytest.approx(0.25) and m["vy_mean_mps"] == pytest.approx(0.0, abs=1e-12)  # the sway averages out
     assert m["heading_err_deg_mean"] == pytest.approx(0.3) and m["heading_err_deg_max"] == pytest.approx(6.0)
 
 
@@ -74,8 +75,8 @@ def test_jax_scan_gives_the_numpy_numbers():
         was = ~fell
         fell = fell | r["fell"].astype(bool)
         acc = metrics.update(acc, was & ~fell, fell, rpy=r["rpy"], heading_err=r["heading_err"], height_err=r["height_err"],
-                             along=r["along"], vel_err=r["vel_err"], work_abs=r["work_abs"], work_pos=r["work_pos"],
-                             cfg=CFG, xp=jnp)
+                             along=r["along"], vel=r["vel"], vel_err=r["vel_err"], work_abs=r["work_abs"],
+                             work_pos=r["work_pos"], cfg=CFG, xp=jnp)
         return (acc, fell), None
 
     (acc, _), _ = jax.lax.scan(body, (metrics.init(jnp), jnp.asarray(False)), stacked)
