@@ -461,9 +461,15 @@ def main(argv=None) -> int:
     if args.workers < 1:
         common.fail(f"--workers {args.workers}: at least 1")
     files = {pol: common.POLICY.get(pol, pol) for pol in policies}
+    from mjx_digit import evaluation
+
     for pol, f in files.items():
         if f.endswith(".npz") and not os.path.exists(f):
             common.fail(f"policy file {f} is missing")
+        try:
+            evaluation.load_policy(f)  # a malformed file, or one for another model or controller
+        except ValueError as e:
+            common.fail(str(e))
 
     out = common.out_dir(args, NAME)
     res = {
