@@ -89,6 +89,8 @@ def read_geometry(m: mujoco.MjModel) -> dict:
         "sagittal_refs": tuple(float(m.qpos0[m.joint(j).qposadr[0]]) for j in joints),
         "achilles_coef": coef,
         "achilles_const": float(m.tendon_length0[tendon.id] + m.eq_data[eq[0], 0]),
+        "foot_axes": (_unit_axis(m, "left_toe_pitch", 1), _unit_axis(m, "left_toe_roll", 0)),
+        "foot_refs": tuple(float(m.qpos0[m.joint(f"left_{j}").qposadr[0]]) for j in ("toe_pitch", "toe_roll")),
     }
 
 

@@ -9,6 +9,16 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+# Joint names of the model (model.py builds its index tables from them; the controller's arrays follow them).
+SIDES = ("left", "right")
+SIDE_SIGN = (1.0, -1.0)  # right joint = -left joint for a mirror-symmetric pose
+LEG_JOINTS = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "shin", "tarsus", "toe_pitch", "toe_roll")
+ACTUATED = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "toe_pitch", "toe_roll")  # the 12 motors, per leg
+PASSIVE = ("shin", "tarsus")  # measured, unactuated leg joints (encoders), per leg
+# Motor torque limits (N m) in ACTUATED order, both legs: the model's actuator ctrlrange
+# (tests/test_deploy.py checks they agree), for the robot side, which has no model to read them from.
+MOTOR_TORQUE_LIMIT = (126.7, 79.2, 216.9, 231.3, 80.0, 25.0)
+
 
 @dataclasses.dataclass(frozen=True)
 class TerrainConfig:

@@ -6,8 +6,7 @@ robot's computer (numpy).
 
 from __future__ import annotations
 
-from mjx_digit.config import ControlConfig
-from mjx_digit.model import SIDE_SIGN
+from mjx_digit.config import SIDE_SIGN, ControlConfig
 
 
 def foot_force(spring, cfg: ControlConfig, xp):

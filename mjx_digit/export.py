@@ -13,8 +13,10 @@ that has only NumPy.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
+import pathlib
 import re
 import tempfile
 import zipfile
@@ -23,6 +25,16 @@ from typing import Any, Mapping
 import numpy as np
 
 from mjx_digit import __version__
+
+ASSET_DIR = pathlib.Path(__file__).parent / "assets"
+MODEL_XML = ASSET_DIR / "digit.xml"
+
+
+def model_sha256() -> str:
+    """Hash of the model file, stored in exported policies so they are not run on another robot (here,
+    not in model.py, so that the robot side checks it without MuJoCo)."""
+    return hashlib.sha256(MODEL_XML.read_bytes()).hexdigest()
+
 
 ANY_LENGTH = None  # shape entry of FIELDS: a non-empty 1-D array of any length
 

@@ -9,14 +9,16 @@ under `jax.jit`/`vmap` and in NumPy on the robot's computer.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from mjx_digit import estimation, kinematics, policy, trajectory
-from mjx_digit.config import ControlConfig, StandConfig
-from mjx_digit.model import SIDE_SIGN, Indices
+from mjx_digit.config import SIDE_SIGN, ControlConfig, StandConfig
 from mjx_digit.state import RobotState
+
+if TYPE_CHECKING:  # the controller needs no model (the robot has no MuJoCo); only stand_command takes one
+    from mjx_digit.model import Indices
 
 
 class GaitState(NamedTuple):

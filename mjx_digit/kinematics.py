@@ -72,6 +72,8 @@ class LegModel:
     sagittal_refs: tuple[float, float, float, float]  # joint values at which the offsets are written
     achilles_coef: tuple[float, float, float]  # (knee, shin, tarsus): coef . q = achilles_const
     achilles_const: float
+    foot_axes: tuple[float, float]  # toe-pitch axis (0, s, 0) and toe-roll axis (s, 0, 0) signs
+    foot_refs: tuple[float, float]  # toe-pitch and toe-roll joint values at which the foot frame is written
     length_range: tuple[float, float]  # [L_min, L_max] of the fit; L is clipped to it
     knee_poly: tuple[float, ...]  # f: knee = sum_i c_i u^i, u = (L - L_mid) / L_half
     pitch_poly: tuple[float, ...]  # g: hip_pitch at beta = 0
@@ -140,18 +142,22 @@ def tarsus_from_knee(knee, side=1, shin=0.0, model: LegModel | None = None):
     return side * (m.achilles_const - ck * (side * knee) - cs * (side * shin)) / ct
 
 
-def sagittal_fk(hip_pitch, knee, xp=np, model: LegModel | None = None):
+def sagittal_fk(hip_pitch, knee, xp=np, model: LegModel | None = None, shin=None, tarsus=None):
     """Toe position (x_s, z_s) relative to the hip-pitch joint in the leg's sagittal plane, left-equivalent.
 
-    Exact chain hip pitch -> knee -> shin -> tarsus -> toe, with shin = 0 and the tarsus from the coupling.
+    Exact chain hip pitch -> knee -> shin -> tarsus -> toe. shin, tarsus: the measured (left-equivalent)
+    values; None takes the shin at rest (0) and the tarsus from the Achilles coupling.
     """
     m = _model(model)
     s1, s2, s3, s4 = m.sagittal_axes
     r1, r2, r3, r4 = m.sagittal_refs
-    tarsus = tarsus_from_knee(knee, 1, 0.0, m)
+    if shin is None:
+        shin = 0.0
+    if tarsus is None:
+        tarsus = tarsus_from_knee(knee, 1, shin, m)
     (x1, z1), (x2, z2), (x3, z3), (x4, z4) = m.sagittal_offsets
     x, z = _rot_y(s4 * (tarsus - r4), x4, z4, xp)
-    x, z = _rot_y(s3 * (0.0 - r3), x + x3, z + z3, xp)
+    x, z = _rot_y(s3 * (shin - r3), x + x3, z + z3, xp)
     x, z = _rot_y(s2 * (knee - r2), x + x2, z + z2, xp)
     return _rot_y(s1 * (hip_pitch - r1), x + x1, z + z1, xp)
 
@@ -160,14 +166,18 @@ def leg_fk(q, side=1, xp=np, model: LegModel | None = None):
     """Forward kinematics: toe position relative to the hip-roll joint, torso frame, shape (..., 3).
 
     q: (..., 4) joint values (hip_roll, hip_yaw, hip_pitch, knee) of side `side`'s own joints, shin spring at
-    rest and tarsus from the Achilles coupling. Closed form from the stored offsets.
+    rest and tarsus from the Achilles coupling; or (..., 6) with the measured shin and tarsus appended (the
+    order of model.LEG_JOINTS): the exact toe position of MuJoCo's `<side>_toe` site. Closed form from the
+    stored offsets.
     """
     q = xp.asarray(q)
-    _check_last_dim("q", q, 4)
+    if q.ndim == 0 or q.shape[-1] not in (4, 6):
+        raise ValueError(f"q must be an array of shape (..., 4) or (..., 6), got shape {tuple(q.shape)}")
     _check_side(side)
     m = _model(model)
     roll, yaw, pitch, knee = (side * q[..., i] for i in range(4))
-    x_s, z_s = sagittal_fk(pitch, knee, xp, m)
+    shin, tarsus = (side * q[..., 4], side * q[..., 5]) if q.shape[-1] == 6 else (None, None)
+    x_s, z_s = sagittal_fk(pitch, knee, xp, m, shin, tarsus)
     big_x, big_z = x_s + m.pitch_offset[0], z_s + m.pitch_offset[1]
     theta = m.yaw_axis * yaw
     ox, oy, oz = m.yaw_offset
@@ -176,6 +186,35 @@ def leg_fk(q, side=1, xp=np, model: LegModel | None = None):
     wz = oz + big_z
     c, s = xp.cos(m.roll_axis * roll), xp.sin(m.roll_axis * roll)
     return xp.stack([wx, side * (c * wy - s * wz), s * wy + c * wz], axis=-1)
+
+
+def foot_roll_pitch(q, side, torso_row, xp=np, model: LegModel | None = None):
+    """Roll and pitch (Z-Y-X Euler angles) of each foot (the `<side>_toe_roll` body) in the heading frame.
+
+    q: (..., 8) joint values of model.LEG_JOINTS (that side's own joints); side: +1 / -1, broadcasting with
+    the batch; torso_row: (3,) the third row of the torso's rotation matrix R_wb (world z in the torso
+    frame). Roll and pitch depend only on the world z axis seen from the foot, z_w^T R_wb R_bf, so the yaw
+    (and the heading frame) drops out. R_bf = Rx(hip roll) Rz(hip yaw) Ry(sum of the sagittal joints and toe
+    pitch) Rx(toe roll), each joint turned by (q - ref) about its axis; the right leg is the mirror image
+    P R_bf(left-equivalent q) P, P = diag(1, -1, 1). Returns (..., 2).
+    """
+    m = _model(model)
+    a = [side * q[..., i] for i in range(8)]
+    sag = sum(s * (a[k] - r) for s, r, k in zip(m.sagittal_axes, m.sagittal_refs, (2, 3, 4, 5)))
+    sag = sag + m.foot_axes[0] * (a[6] - m.foot_refs[0])
+    r0, r1, r2 = torso_row[0], side * torso_row[1], torso_row[2]  # row vector times P
+    c, s = xp.cos(m.roll_axis * a[0]), xp.sin(m.roll_axis * a[0])  # r @ Rx
+    r1, r2 = r1 * c + r2 * s, r2 * c - r1 * s
+    c, s = xp.cos(m.yaw_axis * a[1]), xp.sin(m.yaw_axis * a[1])  # r @ Rz
+    r0, r1 = r0 * c + r1 * s, r1 * c - r0 * s
+    c, s = xp.cos(sag), xp.sin(sag)  # r @ Ry
+    r0, r2 = r0 * c - r2 * s, r0 * s + r2 * c
+    c, s = xp.cos(m.foot_axes[1] * (a[7] - m.foot_refs[1])), xp.sin(m.foot_axes[1] * (a[7] - m.foot_refs[1]))
+    r1, r2 = r1 * c + r2 * s, r2 * c - r1 * s  # r @ Rx
+    # back to the actual side (times P): the row is the third row of R_hf = R_z^T R_wb R_bf
+    roll = xp.arctan2(side * r1, r2)
+    pitch = -xp.arcsin(xp.clip(r0, -1.0, 1.0))
+    return xp.stack([roll, pitch], axis=-1)
 
 
 def sagittal_target(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):

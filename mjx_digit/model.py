@@ -9,26 +9,15 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import hashlib
-import pathlib
 import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
 
-ASSET_DIR = pathlib.Path(__file__).parent / "assets"
-MODEL_XML = ASSET_DIR / "digit.xml"
+from mjx_digit.config import ACTUATED, LEG_JOINTS, SIDE_SIGN, SIDES  # noqa: F401 (re-exported)
+from mjx_digit.export import ASSET_DIR, MODEL_XML, model_sha256  # noqa: F401 (re-exported, mujoco-free)
 
-SIDES = ("left", "right")
-SIDE_SIGN = (1.0, -1.0)  # right joint = -left joint for a mirror-symmetric pose
-LEG_JOINTS = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "shin", "tarsus", "toe_pitch", "toe_roll")
-ACTUATED = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "toe_pitch", "toe_roll")
 GROUNDS = ("flat", "hfield")
-
-
-def model_sha256() -> str:
-    """Hash of the model file, stored in exported policies so they are not run on another robot."""
-    return hashlib.sha256(MODEL_XML.read_bytes()).hexdigest()
 
 
 def _hfield_xml(cfg) -> str:

@@ -1,25 +1,64 @@
-"""The robot state the controller may know on the real robot, built from a simulator's data.
+"""What the controller knows of the robot: the `Measurement` of Digit's own interface, and the
+`RobotState` the controller computes from it.
 
-`RobotState` is a small pytree (a NamedTuple: a JAX pytree that needs no JAX to exist), and
-`from_data` builds it from any object with MuJoCo's data fields (`qpos`, `qvel`, `xpos`, `xmat`,
-`site_xpos`) over an array namespace `xp`: `mjx.Data` with `jax.numpy`, or native `mujoco.MjData`
-through `from_mujoco`, so one controller serves both simulators.
+`Measurement` holds what the real robot provides (IMU, state estimator, joint encoders); `from_measurement`
+builds the `RobotState` from it over an array namespace `xp` (forward kinematics of the measured joints for
+the toe positions and the foot orientations), the one path of every controller: the JAX controller
+(env.py, through `measurement_from_mjx`), native MuJoCo and the robot (deploy.py). Both are small pytrees
+(NamedTuples: JAX pytrees that need no JAX to exist). `from_data` reads the same quantities from a
+simulator's frames (site and body positions, body orientations) instead of forward kinematics: the
+reference that tests/test_deploy.py measures the forward kinematics against.
+
+This module imports neither JAX nor MuJoCo (the robot has neither); `Indices` is only a type here.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from mjx_digit.model import Indices
+from mjx_digit import kinematics
+
+if TYPE_CHECKING:
+    from mjx_digit.model import Indices
+
+
+class Measurement(NamedTuple):
+    """One reading of the robot's sensors, as Digit's low-level interface provides it. Rows are the legs
+    (0 left, 1 right); every joint value is that side's own joint's reading (the model's joint values:
+    the right leg's are the mirror image, right = -left for a symmetric pose).
+
+    quat: (4,) pelvis (torso) orientation, unit quaternion (w, x, y, z) of the pelvis frame in the world
+        frame (z up, yaw arbitrary): the IMU's attitude estimate.
+    gyro: (3,) pelvis angular velocity (rad/s) in the pelvis frame (IMU gyroscope).
+    vel: (3,) pelvis linear velocity (m/s) in the world frame (the state estimator).
+    motor_q: (2, 6) positions (rad) of the 12 leg motors, config.ACTUATED order (hip roll, hip yaw,
+        hip pitch, knee, toe pitch, toe roll).
+    motor_qd: (2, 6) their velocities (rad/s).
+    joint_q: (2, 2) positions (rad) of the passive joints, config.PASSIVE order (shin spring deflection,
+        tarsus), from their encoders.
+    joint_qd: (2, 2) their velocities (rad/s).
+    """
+
+    quat: object
+    gyro: object
+    vel: object
+    motor_q: object
+    motor_qd: object
+    joint_q: object
+    joint_qd: object
+
+
+MEASUREMENT_SHAPES = {"quat": (4,), "gyro": (3,), "vel": (3,), "motor_q": (2, 6), "motor_qd": (2, 6),
+                      "joint_q": (2, 2), "joint_qd": (2, 2)}
 
 
 class RobotState(NamedTuple):
     rpy: object  # (3,) torso roll psi, pitch theta, yaw phi (Z-Y-X Euler angles)
     gyro: object  # (3,) torso angular velocity in the torso frame (psi_dot, theta_dot, phi_dot)
     vel: object  # (3,) torso linear velocity in the heading (yaw) frame
-    q: object  # (2, 8) leg joint positions, rows left/right, columns model.LEG_JOINTS
+    q: object  # (2, 8) leg joint positions, rows left/right, columns config.LEG_JOINTS
     qd: object  # (2, 8) leg joint velocities
     spring: object  # (2,) shin-spring deflection (rad)
     toe: object  # (2, 3) toe joint relative to the hip-roll joint, torso frame (forward kinematics)
@@ -41,8 +80,67 @@ def yaw_rotation_t(yaw, xp):
     return xp.stack([xp.stack([c, s, z]), xp.stack([-s, c, z]), xp.stack([z, z, o])])
 
 
+def rotation_from_quat(quat, xp):
+    """Rotation matrix (3, 3) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    return xp.stack([
+        xp.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
+        xp.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
+        xp.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]),
+    ])
+
+
+_SIDE = np.array([1.0, -1.0])
+
+
+def leg_joints(meas: Measurement, xp):
+    """(2, 8) joint values in config.LEG_JOINTS order from the motors and the passive joints."""
+    return xp.concatenate([meas.motor_q[:, 0:4], meas.joint_q, meas.motor_q[:, 4:6]], axis=1)
+
+
+def from_measurement(meas: Measurement, xp, model: kinematics.LegModel | None = None) -> RobotState:
+    """RobotState from a Measurement: attitude from the quaternion, velocity turned into the heading frame,
+    toe positions (relative to each hip-roll joint, torso frame) and foot roll/pitch (heading frame) by
+    forward kinematics of the measured joints (kinematics.leg_fk, kinematics.foot_roll_pitch)."""
+    R = rotation_from_quat(meas.quat, xp)
+    roll, pitch, yaw = rpy_from_matrix(R, xp)
+    Rh = yaw_rotation_t(yaw, xp)
+    q = leg_joints(meas, xp)
+    qd = xp.concatenate([meas.motor_qd[:, 0:4], meas.joint_qd, meas.motor_qd[:, 4:6]], axis=1)
+    side = xp.asarray(_SIDE, dtype=q.dtype)
+    return RobotState(
+        rpy=xp.stack([roll, pitch, yaw]),
+        gyro=meas.gyro,
+        vel=Rh @ meas.vel,
+        q=q,
+        qd=qd,
+        spring=meas.joint_q[:, 0],
+        toe=kinematics.leg_fk(q[:, 0:6], side, xp, model),
+        foot_rp=kinematics.foot_roll_pitch(q, side, R[2], xp, model),
+    )
+
+
+def measurement_from_data(ix: Indices, qpos, qvel) -> Measurement:
+    """The Measurement a simulator's state gives (free joint: position, orientation (w, x, y, z), world
+    linear velocity, body angular velocity; the joints' qpos/qvel)."""
+    pas = ix.leg_qpos[:, 4:6], ix.leg_qvel[:, 4:6]
+    return Measurement(quat=qpos[3:7], gyro=qvel[3:6], vel=qvel[0:3], motor_q=qpos[ix.act_qpos], motor_qd=qvel[ix.act_qvel],
+                       joint_q=qpos[pas[0]], joint_qd=qvel[pas[1]])
+
+
+def measurement_from_mjx(ix: Indices, d) -> Measurement:
+    """The MJX adapter: `mjx.Data` -> Measurement (jax arrays)."""
+    return measurement_from_data(ix, d.qpos, d.qvel)
+
+
+def measurement_from_mujoco(ix: Indices, d) -> Measurement:
+    """The native adapter: `mujoco.MjData` -> Measurement (copies, float64)."""
+    return measurement_from_data(ix, d.qpos.copy(), d.qvel.copy())
+
+
 def from_data(ix: Indices, qpos, qvel, xpos, xmat, site_xpos, xp) -> RobotState:
-    """RobotState from MuJoCo data arrays; xmat is (nbody, 3, 3)."""
+    """RobotState from MuJoCo data arrays, toes and feet from the simulator's frames (the reference for the
+    forward kinematics of from_measurement); xmat is (nbody, 3, 3)."""
     R = xmat[ix.torso_body]
     roll, pitch, yaw = rpy_from_matrix(R, xp)
     Rh = yaw_rotation_t(yaw, xp)
@@ -67,12 +165,17 @@ def from_data(ix: Indices, qpos, qvel, xpos, xmat, site_xpos, xp) -> RobotState:
 
 
 def from_mjx(ix: Indices, d) -> RobotState:
-    """RobotState from an `mjx.Data` (jax arrays)."""
+    """RobotState of an `mjx.Data` (jax arrays) through its Measurement, as the robot computes it."""
     import jax.numpy as jnp
 
-    return from_data(ix, d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, jnp)
+    return from_measurement(measurement_from_mjx(ix, d), jnp)
 
 
 def from_mujoco(ix: Indices, d) -> RobotState:
-    """RobotState from a native `mujoco.MjData` (numpy arrays): the thin adapter."""
+    """RobotState of a native `mujoco.MjData` (numpy arrays) through its Measurement."""
+    return from_measurement(measurement_from_mujoco(ix, d), np)
+
+
+def from_mujoco_frames(ix: Indices, d) -> RobotState:
+    """RobotState of a native `mujoco.MjData` from the simulator's frames (the former path; a reference)."""
     return from_data(ix, d.qpos, d.qvel, d.xpos, d.xmat.reshape(-1, 3, 3), d.site_xpos, np)
