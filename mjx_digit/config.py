@@ -109,6 +109,12 @@ class ControlConfig:
     nominal_toe: tuple = (0.006, 0.029, -0.90)  # m, (x, y, z) of the ellipse centre with zero shifts
     nominal_height: float = 0.93  # m, pelvis height above the ground when walking (measured, flat)
     velocity_filter_tau: float = 0.05  # s, first-order filter on the torso velocity
+    # s, age of the pose (torso attitude, toe positions, foot orientations) the controller observes, relative
+    # to the joint positions and velocities: the policies were trained on the simulator's body frames, which
+    # after a step are those of the state before it (one 4 ms step old). Measured natively (8 episodes,
+    # 10 s) with a current pose the committed pi_slope crossed slope:-13 3 of 8 times (5 of 8 with the lag),
+    # slope:13 7 of 8 (8), and pi_stair stairs:0.5,0.1 7 of 8 (8): they learned this lag, so it stays.
+    pose_lag: float = 0.004
     # Swing-leg joint PD (hip roll, yaw, pitch, knee, toe pitch, toe roll)
     swing_kp: tuple = (400.0, 100.0, 400.0, 1000.0, 200.0, 40.0)
     swing_kd: tuple = (10.0, 5.0, 10.0, 25.0, 4.0, 1.0)
@@ -205,6 +211,30 @@ class EvalConfig:
     # An episode that walked less than this (m) along the heading has no cost of transport (NaN, left out of
     # the means): dividing by a near-zero distance says nothing about walking.
     cot_min_distance: float = 0.25
+
+
+@dataclasses.dataclass(frozen=True)
+class DeployConfig:
+    """The robot-side controller's safety limits (deploy.py).
+
+    A measurement outside these bounds (or non-finite), or a torso tilt past EnvConfig.max_tilt (the fall of
+    the training environment), makes the controller latch a damping command until `Controller.reset`.
+    Commands outside the policy's trained range are clipped: the command task's range is EnvConfig's
+    command_vx_range / command_vy_range; terrain policies were trained at v^d = (EnvConfig.terrain_speed, 0)
+    only, and are given the neighbourhood below (our choice: +-0.2 m/s around the trained 0.2 m/s, and a
+    small lateral range for steering corrections).
+    """
+
+    motor_dt: float = 0.004  # s, period of Controller.torques calls: the simulation's; Digit's 1-2 kHz: 0.0005-0.001
+    terrain_vx_range: tuple = (0.0, 0.4)  # m/s
+    terrain_vy_range: tuple = (-0.1, 0.1)  # m/s
+    quat_norm_tol: float = 0.05  # | |q| - 1 | above this: a bad attitude estimate
+    max_gyro: float = 20.0  # rad/s, per axis
+    max_speed: float = 5.0  # m/s, per axis of the pelvis velocity
+    max_joint_angle: float = 2.0  # rad, |q| of every leg joint (every joint range of the model is within 1.6)
+    max_joint_speed: float = 40.0  # rad/s
+    # Damping command (ACTUATED order, both legs): zero position gains, these velocity gains, no feed-forward
+    damping_kd: tuple = (10.0, 5.0, 10.0, 25.0, 4.0, 1.0)
 
 
 # Training presets (python -m mjx_digit.train --preset): ARSConfig fields, and `episode_seconds`.

@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import ars, disturbance, gait, metrics, policy, rollout, state, terrain
+from mjx_digit import ars, disturbance, export, gait, metrics, policy, rollout, state, terrain
 from mjx_digit.config import PRESETS, ControlConfig, EnvConfig, EvalConfig, StandConfig, TerrainConfig, control_config
 from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
 
@@ -50,6 +50,8 @@ class EnvState(NamedTuple):
     command_rate: object  # (3,) d command / dt where the command is not drawn (evaluation: a turning heading)
     pushes: object  # (K, 4) pushes on the torso (disturbance.py); K = 0 in training
     work: object  # (2,) the leg motors' work during the last step, absolute and positive-only (J)
+    meas: state.Measurement  # what the controller measured at the last observation (state.measurement_from_mjx)
+    pose: state.Measurement  # the measurement its pose came from, ControlConfig.pose_lag earlier
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,14 +171,15 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
     d = rollout.mjx_init(mx, ix, initial_qpos(env, k_noise))
-    robot = state.from_mjx(ix, d)
+    meas = state.measurement_from_mjx(ix, d)
+    robot = state.from_measurement(meas, jnp)
     command = _initial_command(env, k_cmd) if command is None else jnp.asarray(command, jnp.float32)
     rate = jnp.zeros(3) if command_rate is None else jnp.asarray(command_rate, jnp.float32)
     pushes = jnp.zeros((0, 4)) if pushes is None else jnp.asarray(pushes, jnp.float32)
     gs, obs = gait.observe(gait.init_gait(robot, jnp), robot, command, env.ctrl, jnp)
     false = jnp.asarray(False)
     return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false,
-                    false, rate, pushes, jnp.zeros(2))
+                    false, rate, pushes, jnp.zeros(2), meas, meas)
 
 
 def joint_command(env: Env, s: EnvState, action) -> gait.JointCommand:
@@ -202,9 +205,11 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     ix = indices()
     jc = joint_command(env, s, action)
     t0 = s.t * env.ctrl.control_dt
-    d, work_abs, work_pos = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub, s.pushes, t0, s.robot.rpy[2], env.timestep)
+    d, work_abs, work_pos, pose = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub, s.pushes, t0, s.robot.rpy[2],
+                                                       env.timestep)
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
-    robot = state.from_mjx(ix, d)
+    meas = state.measurement_from_mjx(ix, d)
+    robot = state.from_measurement(meas, jnp, pose)
     key, k_cmd = jax.random.split(s.key)
     command = _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate)
     gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
@@ -216,12 +221,12 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     done = s.done | fell | nan | (s.t + 1 >= env.n_control)
     r = jnp.where(alive & ~nan, r, 0.0)
     # keep finite numbers in the carried state: a NaN episode is frozen at its last finite state
-    d, robot, gs, obs = jax.tree_util.tree_map(
-        lambda new, old: jnp.where(nan, old, new), (d, robot, gs, obs), (s.data, s.robot, s.gait, s.obs)
+    d, robot, gs, obs, meas, pose = jax.tree_util.tree_map(
+        lambda new, old: jnp.where(nan, old, new), (d, robot, gs, obs, meas, pose), (s.data, s.robot, s.gait, s.obs, s.meas, s.pose)
     )
     work = jnp.where(nan, 0.0, jnp.stack([work_abs, work_pos]))
     return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive),
-                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work)
+                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work, meas, pose)
 
 
 class StepLog(NamedTuple):
@@ -342,21 +347,8 @@ NORMALIZER_PRIOR_COUNT = 2.0e6  # about two iterations of the full preset
 
 
 def export_fields(env: Env, offset) -> dict:
-    """The controller constants an exported policy carries (see README, "Exported policy")."""
-    c = env.ctrl
-    return {
-        "action_scale": np.asarray(c.action_scale, np.float32),
-        "action_offset": np.asarray(offset, np.float32),
-        "action_low": np.asarray(c.action_low, np.float32),
-        "action_high": np.asarray(c.action_high, np.float32),
-        "gait_frequency": np.float32(c.step_frequency),
-        "swing_height": np.float32(c.swing_height),
-        "nominal_ellipse": np.asarray(c.nominal_toe, np.float32),
-        "pd_kp": np.asarray(c.swing_kp + c.stance_kp, np.float32),
-        "pd_kd": np.asarray(c.swing_kd + c.stance_kd, np.float32),
-        "ankle_offsets": np.array([c.ankle_roll_offset, c.ankle_pitch_offset], np.float32),
-        "torso_gains": np.asarray(c.torso_kp + c.torso_kd, np.float32),
-    }
+    """The controller constants an exported policy carries (export.controller_fields)."""
+    return export.controller_fields(env.ctrl, offset)
 
 
 def make_task(task: str, preset: str = "full", episode_seconds: float | None = None):

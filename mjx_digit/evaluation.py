@@ -68,11 +68,9 @@ def checked_policy(path: str):
     """An exported policy and its task's controller constants; refuses a policy trained on another model
     or whose constants differ from this controller's (it would not behave as trained)."""
     pol = export.load_policy(path, expected_model_sha256=model_sha256())
-    task_env = envlib.Env(pol.task)
-    for key, value in envlib.export_fields(task_env, pol.action_offset).items():
-        if not np.allclose(getattr(pol, key), value):
-            raise export.PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
-    return pol, task_env.ctrl
+    ctrl = envlib.Env(pol.task).ctrl
+    export.check_controller(path, pol, ctrl)
+    return pol, ctrl
 
 
 def load_policy(name: str) -> Policy:

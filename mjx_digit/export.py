@@ -195,6 +195,33 @@ def export_policy(path: str, *, M, mask, obs_mean, obs_std, task: str, config_js
         os.close(dir_fd)
 
 
+def controller_fields(ctrl, offset) -> dict:
+    """The controller constants an exported policy carries (see README, "Exported policy"), from a
+    config.ControlConfig and the policy's action offset."""
+    c = ctrl
+    return {
+        "action_scale": np.asarray(c.action_scale, np.float32),
+        "action_offset": np.asarray(offset, np.float32),
+        "action_low": np.asarray(c.action_low, np.float32),
+        "action_high": np.asarray(c.action_high, np.float32),
+        "gait_frequency": np.float32(c.step_frequency),
+        "swing_height": np.float32(c.swing_height),
+        "nominal_ellipse": np.asarray(c.nominal_toe, np.float32),
+        "pd_kp": np.asarray(c.swing_kp + c.stance_kp, np.float32),
+        "pd_kd": np.asarray(c.swing_kd + c.stance_kd, np.float32),
+        "ankle_offsets": np.array([c.ankle_roll_offset, c.ankle_pitch_offset], np.float32),
+        "torso_gains": np.asarray(c.torso_kp + c.torso_kd, np.float32),
+    }
+
+
+def check_controller(path: str, pol: "Policy", ctrl) -> None:
+    """Refuses a policy whose controller constants differ from `ctrl`'s (a config.ControlConfig): it
+    would not behave as trained. Raises PolicyFileError naming the first field that differs."""
+    for key, value in controller_fields(ctrl, pol.action_offset).items():
+        if np.shape(getattr(pol, key)) != np.shape(value) or not np.allclose(getattr(pol, key), value):
+            raise PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
+
+
 def load_policy(path: str, expected_model_sha256: str | None = None) -> Policy:
     """Read and validate a policy file; :class:`PolicyFileError` names the first bad field.
 

@@ -201,19 +201,31 @@ def roll_pitch_from_quat(quat, xp):
     return roll, pitch
 
 
-def joint_torques(jc: JointCommand, q, qd, quat, gyro, limit, cfg: ControlConfig, xp):
-    """Simulation-rate law: joint PD on the command, plus torso regulation on the stance hip
-    (Section III-C, "Torso Regulation", attitude targets zero):
+# Where the torso regulation's two torques go, (2, 6) in ACTUATED order: hip roll of both legs, and hip
+# pitch with the right leg mirrored (a positive left hip-pitch torque pitches the torso back).
+_REG_ROLL = np.zeros((2, 6)); _REG_ROLL[:, 0] = 1.0
+_REG_PITCH = np.zeros((2, 6)); _REG_PITCH[:, 2] = -np.asarray(SIDE_SIGN)
+
+
+def torso_regulation(stance, quat, gyro, cfg: ControlConfig, xp):
+    """Torso regulation on the stance hip (Section III-C, "Torso Regulation", attitude targets zero), (2, 6):
 
         u_hr = P_hr (0 - psi) + D_hr (0 - psi_dot)
         u_hp = -S_f (P_hp (0 - theta) + D_hp (0 - theta_dot))
 
+    stance: (2,) 1.0 on the regulating leg; quat: torso orientation (w, x, y, z); gyro: torso angular
+    velocity (body frame)."""
+    psi, theta = roll_pitch_from_quat(quat, xp)
+    u_hr = cfg.torso_kp[0] * (0.0 - psi) + cfg.torso_kd[0] * (0.0 - gyro[0])
+    u_hp = cfg.torso_kp[1] * (0.0 - theta) + cfg.torso_kd[1] * (0.0 - gyro[1])
+    return stance[:, None] * (u_hr * xp.asarray(_REG_ROLL) + u_hp * xp.asarray(_REG_PITCH))
+
+
+def joint_torques(jc: JointCommand, q, qd, quat, gyro, limit, cfg: ControlConfig, xp):
+    """Simulation-rate law: joint PD on the command, plus torso regulation on the stance hip
+    (torso_regulation), clipped to the motors' torque limits `limit` (2, 6).
+
     q, qd: (2, 6) actuated joints; quat: torso orientation; gyro: torso angular velocity (body frame).
     """
-    psi, theta = roll_pitch_from_quat(quat, xp)
-    u = jc.kp * (jc.q_target - q) - jc.kd * qd
-    u_hr = cfg.torso_kp[0] * (0.0 - psi) + cfg.torso_kd[0] * (0.0 - gyro[0])
-    # a positive left hip-pitch torque pitches the torso back; the right leg is mirrored
-    u_hp = -xp.asarray(SIDE_SIGN) * (cfg.torso_kp[1] * (0.0 - theta) + cfg.torso_kd[1] * (0.0 - gyro[1]))
-    reg = xp.stack([u_hr * jc.stance, 0.0 * u_hp, u_hp * jc.stance, 0.0 * u_hp, 0.0 * u_hp, 0.0 * u_hp], axis=-1)
-    return xp.clip(u + reg, -limit, limit)
+    u = jc.kp * (jc.q_target - q) - jc.kd * qd + torso_regulation(jc.stance, quat, gyro, cfg, xp)
+    return xp.minimum(xp.maximum(u, -limit), limit)

@@ -9,13 +9,14 @@ with the same terminations, pushes and metrics (metrics.py).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING, Callable, NamedTuple
 
 import mujoco
 import numpy as np
 
 from mjx_digit import disturbance, gait, metrics, policy, state, terrain
-from mjx_digit.config import ControlConfig, StandConfig
+from mjx_digit.config import ControlConfig, DeployConfig, StandConfig
 from mjx_digit.model import Indices, indices
 
 if TYPE_CHECKING:
@@ -52,24 +53,36 @@ def perturbed_stand(ix: Indices, noise, xp):
 def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes, t0, yaw, timestep: float):
     """n_sub simulation steps of MJX under the joint command `jc` (PD + torso regulation each step), the
     pushes (disturbance.py) active from time t0 (s) on the torso, pointing from heading `yaw`.
-    Returns (data, work_abs, work_pos): the leg motors' work over the steps (J, metrics.power)."""
+    Returns (data, work_abs, work_pos, pose): the leg motors' work over the steps (J, metrics.power) and
+    the Measurement at the start of the last step, ControlConfig.pose_lag old (pose_lag_steps)."""
     import jax
     import jax.numpy as jnp
 
     limit = jnp.asarray(ix.ctrl_limit)
+    pose_lag_steps(timestep, cfg)
 
     def sub(carry, i):
-        d, w_abs, w_pos = carry
+        (d, w_abs, w_pos), _ = carry
+        pose = state.measurement_from_mjx(ix, d)
         qd = d.qvel[ix.act_qvel]
         u = gait.joint_torques(jc, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
         p_abs, p_pos = metrics.power(u, qd, jnp)
         f = disturbance.force(pushes, t0 + i * timestep, yaw, jnp)
         xfrc = d.xfrc_applied.at[ix.torso_body, 0:3].set(f) if pushes.shape[0] else d.xfrc_applied
         d = mjx_step(mx, d.replace(ctrl=jnp.zeros(ix.nu).at[ix.actuator].set(u), xfrc_applied=xfrc))
-        return (d, w_abs + p_abs * timestep, w_pos + p_pos * timestep), None
+        return ((d, w_abs + p_abs * timestep, w_pos + p_pos * timestep), pose), None
 
     zero = jnp.asarray(0.0)
-    return jax.lax.scan(sub, (d, zero, zero), jnp.arange(n_sub))[0]
+    (d, w_abs, w_pos), pose = jax.lax.scan(sub, ((d, zero, zero), state.measurement_from_mjx(ix, d)), jnp.arange(n_sub))[0]
+    return d, w_abs, w_pos, pose
+
+
+def pose_lag_steps(timestep: float, cfg: ControlConfig) -> int:
+    """Simulation steps of ControlConfig.pose_lag; the simulators implement one step (the measurement at
+    the start of a control step's last simulation step)."""
+    if abs(cfg.pose_lag - timestep) > 1e-9:
+        raise ValueError(f"pose_lag {cfg.pose_lag} s must be one simulation step ({timestep} s)")
+    return 1
 
 
 def mjx_step(mx, d):
@@ -89,21 +102,28 @@ def mjx_init(mx, ix: Indices, qpos0):
 def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: terrain.Terrain, command,
                    command_rate=(0.0, 0.0, 0.0), pushes=None, log: bool = False, stop_on_fall: bool = True,
                    on_step: Callable | None = None):
-    """One episode of `env` (its controller, terminations and metrics) in native MuJoCo: env.step over
-    NumPy. `m` must carry the terrain `ter` (terrain.set_native_hfield) or be the flat model.
+    """One episode of `env` (its controller, terminations and metrics) in native MuJoCo, the controller
+    being the robot's (deploy.Controller) fed through the adapter state.measurement_from_mujoco: the same
+    steps as env.step, over NumPy (float64). Commands are not clipped to the policy's trained range (an
+    evaluation may probe beyond it; on the robot the controller clips). `m` must carry the terrain `ter`
+    (terrain.set_native_hfield) or be the flat model.
     Returns (metrics.Acc, list of per-step env.StepLog or None). `on_step(data)` is called after every
     control step (e.g. to render a frame); with `stop_on_fall` the episode ends at a fall (its metrics
-    cannot change any more), else it simulates on to the end (videos)."""
+    cannot change any more), else it simulates on to the end (videos; the controller damps after a fall)."""
+    from mjx_digit.deploy import Controller
     from mjx_digit.env import StepLog, fallen
 
     ix = indices()
     cfg = env.ctrl
     n_sub = n_substeps(m.opt.timestep, cfg)
     dt = float(m.opt.timestep)
-    w = Walker(*(np.asarray(a, np.float64) for a in walker))
+    pose_lag_steps(dt, cfg)
+    ctl = Controller(*walker, cfg, env.task, clip_commands=False, env_cfg=env.env,
+                     deploy_cfg=dataclasses.replace(DeployConfig(), motor_dt=dt))
     command = np.asarray(command, np.float64)
     rate = np.asarray(command_rate, np.float64)
     pushes = np.zeros((0, 4)) if pushes is None else np.asarray(pushes, np.float64).reshape(-1, 4)
+    # the stand baseline: the joint PD hold instead of the gait's command (the controller still observes)
     stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None
     ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
 
@@ -111,20 +131,22 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     d.qpos[:] = qpos0
     mujoco.mj_forward(m, d)
     start = d.qpos[0:2].copy()
-    robot = state.from_mujoco(ix, d)
-    gs, obs = gait.observe(gait.init_gait(robot, np), robot, command, cfg, np)
+    ctl.observe(state.measurement_from_mujoco(ix, d), command)
+    robot = ctl.robot
     acc = metrics.init(np)
     fell = False
     logs = [] if log else None
     for t in range(env.n_control):
-        a = policy.act(w.M, obs, w.mean, w.std, w.offset, cfg, np)
-        jc = stand if stand is not None else gait.joint_command(gs, robot, a, cfg, np)
+        mc = ctl.motor_command()
+        a = ctl.action
         work_abs = work_pos = 0.0
         force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np)
         for i in range(n_sub):
-            qd = d.qvel[ix.act_qvel].copy()
-            u = gait.joint_torques(jc, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], ix.ctrl_limit, cfg, np)
-            p_abs, p_pos = metrics.power(u, qd, np)
+            meas = state.measurement_from_mujoco(ix, d)
+            u = ctl.torques(meas)
+            if stand is not None:
+                u = gait.joint_torques(stand, meas.motor_q, meas.motor_qd, meas.quat, meas.gyro, ix.ctrl_limit, cfg, np)
+            p_abs, p_pos = metrics.power(u, meas.motor_qd, np)
             work_abs, work_pos = work_abs + p_abs * dt, work_pos + p_pos * dt
             d.xfrc_applied[ix.torso_body, 0:3] = disturbance.force(pushes, t * cfg.control_dt + i * dt, robot.rpy[2], np)
             d.ctrl[ix.actuator] = u
@@ -132,9 +154,10 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         # native MuJoCo resets the state itself when the acceleration blows up: count that as NaN too
         nan = not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
             d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-        robot = state.from_mujoco(ix, d)
         command = command + rate * cfg.control_dt
-        gs, obs = gait.observe(gs, robot, command, cfg, np)
+        ctl.observe(state.measurement_from_mujoco(ix, d), command)
+        robot = ctl.robot if not ctl.fault else state.from_mujoco(ix, d)  # a fault freezes the controller's
+        gs = ctl.gait
         pos = d.qpos[0:3].copy()
         height = pos[2] - float(terrain.height(ter, pos[0], pos[1], np))
         was_alive = not fell
@@ -147,7 +170,8 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
             vel=gs.vel[0:2], vel_err=float(np.linalg.norm(command[0:2] - gs.vel[0:2])), work_abs=work_abs if not nan else 0.0,
             work_pos=work_pos if not nan else 0.0, cfg=env.eval_cfg, xp=np)
         if log:
-            logs.append(StepLog(pos=pos, height=height, rpy=robot.rpy, command=command.copy(), action=a,
+            logs.append(StepLog(pos=pos, height=height, rpy=robot.rpy, command=command.copy(),
+                                action=a if a is not None else np.zeros(policy.ACTION_DIM),
                                 q=d.qpos[ix.act_qpos].copy(), qd=d.qvel[ix.act_qvel].copy(), contact=gs.contact,
                                 touch=d.sensordata[ix.touch_adr].copy(), swing=gs.swing, force=force0, live=live, nan=nan))
         if on_step is not None:

@@ -98,14 +98,20 @@ def leg_joints(meas: Measurement, xp):
     return xp.concatenate([meas.motor_q[:, 0:4], meas.joint_q, meas.motor_q[:, 4:6]], axis=1)
 
 
-def from_measurement(meas: Measurement, xp, model: kinematics.LegModel | None = None) -> RobotState:
+def from_measurement(meas: Measurement, xp, pose: Measurement | None = None,
+                     model: kinematics.LegModel | None = None) -> RobotState:
     """RobotState from a Measurement: attitude from the quaternion, velocity turned into the heading frame,
     toe positions (relative to each hip-roll joint, torso frame) and foot roll/pitch (heading frame) by
-    forward kinematics of the measured joints (kinematics.leg_fk, kinematics.foot_roll_pitch)."""
-    R = rotation_from_quat(meas.quat, xp)
+    forward kinematics of the measured joints (kinematics.leg_fk, kinematics.foot_roll_pitch).
+
+    pose: the measurement the pose (attitude, heading, toes, feet) is taken from, ControlConfig.pose_lag
+    before `meas` (None: meas itself); velocities, joint positions and spring deflections are meas's."""
+    pose = meas if pose is None else pose
+    R = rotation_from_quat(pose.quat, xp)
     roll, pitch, yaw = rpy_from_matrix(R, xp)
     Rh = yaw_rotation_t(yaw, xp)
     q = leg_joints(meas, xp)
+    qp = q if pose is meas else leg_joints(pose, xp)
     qd = xp.concatenate([meas.motor_qd[:, 0:4], meas.joint_qd, meas.motor_qd[:, 4:6]], axis=1)
     side = xp.asarray(_SIDE, dtype=q.dtype)
     return RobotState(
@@ -115,8 +121,8 @@ def from_measurement(meas: Measurement, xp, model: kinematics.LegModel | None = 
         q=q,
         qd=qd,
         spring=meas.joint_q[:, 0],
-        toe=kinematics.leg_fk(q[:, 0:6], side, xp, model),
-        foot_rp=kinematics.foot_roll_pitch(q, side, R[2], xp, model),
+        toe=kinematics.leg_fk(qp[:, 0:6], side, xp, model),
+        foot_rp=kinematics.foot_roll_pitch(qp, side, R[2], xp, model),
     )
 
 
@@ -164,16 +170,16 @@ def from_data(ix: Indices, qpos, qvel, xpos, xmat, site_xpos, xp) -> RobotState:
     )
 
 
-def from_mjx(ix: Indices, d) -> RobotState:
+def from_mjx(ix: Indices, d, pose: Measurement | None = None) -> RobotState:
     """RobotState of an `mjx.Data` (jax arrays) through its Measurement, as the robot computes it."""
     import jax.numpy as jnp
 
-    return from_measurement(measurement_from_mjx(ix, d), jnp)
+    return from_measurement(measurement_from_mjx(ix, d), jnp, pose)
 
 
-def from_mujoco(ix: Indices, d) -> RobotState:
+def from_mujoco(ix: Indices, d, pose: Measurement | None = None) -> RobotState:
     """RobotState of a native `mujoco.MjData` (numpy arrays) through its Measurement."""
-    return from_measurement(measurement_from_mujoco(ix, d), np)
+    return from_measurement(measurement_from_mujoco(ix, d), np, pose)
 
 
 def from_mujoco_frames(ix: Indices, d) -> RobotState:

@@ -1,0 +1,221 @@
+"""The controller as it runs on the robot's computer: NumPy only (no JAX, no MuJoCo, no model file
+other than the policy and the package's kinematics coefficients).
+
+    ctl = Controller.from_npz("experiments/policies/command.npz")
+    cmd = ctl.step(measurement, (0.3, 0.0, 0.0))   # control rate, 125 Hz (ControlConfig.control_dt)
+    tau = ctl.torques(measurement)                  # motor rate (simulation: 250 Hz; Digit: 1-2 kHz)
+
+`Controller.step` runs one control step of the gait controller of Section III-C: the measurement's
+RobotState (state.from_measurement: attitude, heading-frame velocity, toe positions and foot orientations by
+forward kinematics), contact from the shin-spring deflection, the support plane, the phase, the linear
+policy with its normaliser, the swing trajectory and IK, ankle and torso regulation. It returns a
+`MotorCommand`: position targets, PD gains and feed-forward torques of the 12 leg motors. `torques` is the
+motor-rate law on the last command (joint PD plus the stance hip's torso regulation at the newest
+attitude), for a motor interface that takes torques. The numerics are the shared xp-generic functions of
+gait.py, estimation.py, kinematics.py, trajectory.py and policy.py, the very code the JAX controller
+(env.step) runs; tests/test_deploy.py checks both give the same motor commands on MJX trajectories.
+
+Safety: a measurement that is non-finite or out of range (config.DeployConfig), a bad command, or a fall
+(torso roll or pitch beyond EnvConfig.max_tilt, the training environment's termination) latches a damping
+command (zero position gains, DeployConfig.damping_kd, zero feed-forward) whose `reason` says why, until
+`reset()`. Commands outside the policy's trained range are clipped (`MotorCommand.clipped`). A
+measurement of the wrong shape is a programming error: ValueError naming the field.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from mjx_digit import export, gait, policy, state
+from mjx_digit.config import MOTOR_TORQUE_LIMIT, ControlConfig, DeployConfig, EnvConfig, control_config
+from mjx_digit.state import MEASUREMENT_SHAPES, Measurement
+
+__all__ = ["Controller", "Measurement", "MotorCommand", "command_range"]
+
+
+class MotorCommand(NamedTuple):
+    """What the controller sends to the 12 leg motors (rows: left, right legs; columns config.ACTUATED:
+    hip roll, hip yaw, hip pitch, knee, toe pitch, toe roll; each side's own joint values).
+
+    The motor law is  tau = kp (q_target - q) - kd qd + tau_ff,  clipped to config.MOTOR_TORQUE_LIMIT.
+    """
+
+    q_target: np.ndarray  # (2, 6) rad, position targets
+    kp: np.ndarray  # (2, 6) N m / rad
+    kd: np.ndarray  # (2, 6) N m s / rad (damping on the motor velocity, target velocity 0)
+    tau_ff: np.ndarray  # (2, 6) N m: the torso regulation at this step's attitude (stance hip roll/pitch)
+    reason: str  # "" while walking; else why this is the damping command
+    command: np.ndarray  # (3,) the (v_x^d m/s, v_y^d m/s, phi^d rad) used, after clipping
+    clipped: bool  # the command asked was outside the policy's trained range and was clipped
+
+
+def command_range(task: str, env_cfg: EnvConfig = EnvConfig(), deploy_cfg: DeployConfig = DeployConfig()):
+    """((vx_lo, vx_hi), (vy_lo, vy_hi)) the policy of `task` takes commands in (m/s): the command task's
+    training range, the terrain tasks' neighbourhood of their training speed (config.DeployConfig)."""
+    policy.check_task(task)
+    if task == "command":
+        return tuple(env_cfg.command_vx_range), tuple(env_cfg.command_vy_range)
+    return tuple(deploy_cfg.terrain_vx_range), tuple(deploy_cfg.terrain_vy_range)
+
+
+_FIELDS = tuple(MEASUREMENT_SHAPES)
+_SIZES = [int(np.prod(s)) for s in MEASUREMENT_SHAPES.values()]
+_STARTS = np.cumsum([0] + _SIZES)
+_SHAPES = tuple(MEASUREMENT_SHAPES.values())
+
+
+def _unflatten(flat) -> Measurement:
+    """Measurement views of a flat (42,) float64 array (fields in MEASUREMENT_SHAPES order)."""
+    return Measurement(*(flat[a:b].reshape(shape) for a, b, shape in zip(_STARTS[:-1], _STARTS[1:], _SHAPES)))
+
+
+class Controller:
+    """The gait controller under a linear policy, on NumPy (float64). Not thread-safe: one instance per
+    control loop. See the module docstring."""
+
+    def __init__(self, M, obs_mean, obs_std, action_offset, ctrl: ControlConfig, task: str, *,
+                 clip_commands: bool = True, env_cfg: EnvConfig = EnvConfig(), deploy_cfg: DeployConfig = DeployConfig()):
+        arrays = {"M": (M, (policy.ACTION_DIM, policy.OBS_DIM)), "obs_mean": (obs_mean, (policy.OBS_DIM,)),
+                  "obs_std": (obs_std, (policy.OBS_DIM,)), "action_offset": (action_offset, (policy.ACTION_DIM,))}
+        for name, (a, shape) in arrays.items():
+            a = np.asarray(a, np.float64)
+            if a.shape != shape or not np.isfinite(a).all():
+                raise ValueError(f"{name}: expected a finite array of shape {shape}, got shape {a.shape}")
+        self.M, self.obs_mean, self.obs_std, self.action_offset = (np.asarray(a, np.float64) for a, _ in arrays.values())
+        if (self.obs_std <= 0).any():
+            raise ValueError("obs_std: entries must be positive")
+        self.ctrl, self.task = ctrl, policy.check_task(task)
+        self.deploy_cfg, self.max_tilt = deploy_cfg, env_cfg.max_tilt
+        self.clip_commands = clip_commands
+        (vxl, vxh), (vyl, vyh) = command_range(task, env_cfg, deploy_cfg)
+        self._cmd_lo, self._cmd_hi = np.array([vxl, vyl, -np.inf]), np.array([vxh, vyh, np.inf])
+        self.limit = np.tile(np.asarray(MOTOR_TORQUE_LIMIT, np.float64), (2, 1))
+        self._damping_kd = np.tile(np.asarray(deploy_cfg.damping_kd, np.float64), (2, 1))
+        c = deploy_cfg
+        bounds = {"quat": 1.0 + c.quat_norm_tol, "gyro": c.max_gyro, "vel": c.max_speed, "motor_q": c.max_joint_angle,
+                  "motor_qd": c.max_joint_speed, "joint_q": c.max_joint_angle, "joint_qd": c.max_joint_speed}
+        self._bound = np.concatenate([np.full(n, bounds[f]) for f, n in zip(_FIELDS, _SIZES)])
+        # the pose is observed ControlConfig.pose_lag old: the measurement of that many torques() calls ago
+        self.pose_lag_calls = max(1, round(ctrl.pose_lag / deploy_cfg.motor_dt))
+        self.reset()
+
+    @classmethod
+    def from_npz(cls, path: str, **kwargs) -> "Controller":
+        """A controller for an exported policy (export.load_policy: every field checked, the model hash
+        compared with this package's model file) whose controller constants must be this package's for
+        its task (export.check_controller). Raises export.PolicyFileError naming the problem."""
+        pol = export.load_policy(str(path), expected_model_sha256=export.model_sha256())
+        ctrl = control_config(pol.task)
+        export.check_controller(str(path), pol, ctrl)
+        return cls(pol.M, pol.obs_mean, pol.obs_std, pol.action_offset, ctrl, pol.task, **kwargs)
+
+    def reset(self) -> None:
+        """Forget the gait and any latched fault: the next step starts walking (both feet down, the left
+        leg swings first), as at the start of an episode."""
+        self.gait = None  # gait.GaitState after the last observation
+        self.robot = None  # state.RobotState of the last measurement
+        self.obs = None  # (12,) the policy's (mirrored) observation
+        self.action = None  # (5,) the last action
+        self.fault = ""  # latched reason of the damping command
+        self._jc = None  # gait.JointCommand of the last step
+        self._command, self._clipped = np.zeros(3), False
+        self._poses = collections.deque(maxlen=self.pose_lag_calls)  # flat measurements of torques() calls
+
+    # -- the control rate ---------------------------------------------------------------------------
+    @staticmethod
+    def _flatten(meas):
+        """A measurement's fields as one flat float64 (42,) array; a wrong shape raises ValueError."""
+        try:
+            arrays = [np.asarray(getattr(meas, f), np.float64) for f in _FIELDS]
+        except AttributeError as error:
+            raise ValueError(f"measurement: not a state.Measurement ({error})") from None
+        for f, a, shape in zip(_FIELDS, arrays, _SHAPES):
+            if a.shape != shape:
+                raise ValueError(f"measurement.{f}: shape {a.shape}, expected {shape}")
+        return np.concatenate([a.ravel() for a in arrays])
+
+    def _check(self, meas) -> tuple[np.ndarray, str]:
+        """The measurement flattened (float64), and "" or why it is unusable. Wrong shapes raise."""
+        flat = self._flatten(meas)
+        ok = np.abs(flat) <= self._bound  # False for NaN
+        if not ok.all():
+            i = int(np.argmin(ok))
+            f = int(np.searchsorted(_STARTS, i, side="right")) - 1
+            what = "non-finite" if not np.isfinite(flat[i]) else "out of range"
+            return flat, f"measurement.{_FIELDS[f]}[{i - _STARTS[f]}] = {flat[i]}: {what}"
+        n = math.sqrt(flat[0] * flat[0] + flat[1] * flat[1] + flat[2] * flat[2] + flat[3] * flat[3])
+        if abs(n - 1.0) > self.deploy_cfg.quat_norm_tol:
+            return flat, f"measurement.quat: norm {n:.4f} is not 1"
+        return flat, ""
+
+    def _command_of(self, command) -> str:
+        c = np.asarray(command, np.float64)
+        if c.shape != (3,):
+            raise ValueError(f"command: shape {c.shape}, expected (3,) (v_x^d m/s, v_y^d m/s, phi^d rad)")
+        if not np.isfinite(c).all():
+            return f"command {c.tolist()}: non-finite"
+        if self.clip_commands:
+            clipped = np.minimum(np.maximum(c, self._cmd_lo), self._cmd_hi)
+            self._clipped = bool((clipped != c).any())
+            c = clipped
+        self._command = c
+        return ""
+
+    def observe(self, measurement: Measurement, command) -> str:
+        """Phase, contact, support plane and the policy's observation from a measurement and the command
+        (v_x^d m/s, v_y^d m/s in the heading frame, phi^d rad). Returns "" or the latched fault's reason.
+        `step` is observe + motor_command."""
+        flat, why = self._check(measurement)
+        why = why or self._command_of(command)
+        if not why:
+            meas = _unflatten(flat)
+            pose = _unflatten(self._poses[0]) if len(self._poses) == self.pose_lag_calls else None
+            robot = state.from_measurement(meas, np, pose)
+            if not (np.isfinite(robot.toe).all() and np.isfinite(robot.rpy).all() and np.isfinite(robot.foot_rp).all()):
+                why = "pose measurement (ControlConfig.pose_lag old, from torques()) is non-finite"
+            elif abs(robot.rpy[0]) > self.max_tilt or abs(robot.rpy[1]) > self.max_tilt:
+                why = f"fall: torso roll {robot.rpy[0]:.3f}, pitch {robot.rpy[1]:.3f} rad beyond {self.max_tilt}"
+        if why and not self.fault:
+            self.fault = why
+        if self.fault:
+            return self.fault
+        gs = gait.init_gait(robot, np) if self.gait is None else self.gait
+        self.gait, self.obs = gait.observe(gs, robot, self._command, self.ctrl, np)
+        self.robot, self._meas = robot, meas
+        return ""
+
+    def motor_command(self) -> MotorCommand:
+        """The MotorCommand of the last observation (policy, trajectory, IK, ankle and torso regulation)."""
+        if self.fault or self.obs is None:
+            self._jc = None
+            z = np.zeros((2, 6))
+            return MotorCommand(z, z, self._damping_kd, z, self.fault or "no measurement observed yet",
+                                self._command, self._clipped)
+        self.action = policy.act(self.M, self.obs, self.obs_mean, self.obs_std, self.action_offset, self.ctrl, np)
+        jc = self._jc = gait.joint_command(self.gait, self.robot, self.action, self.ctrl, np)
+        tau_ff = gait.torso_regulation(jc.stance, self._meas.quat, self._meas.gyro, self.ctrl, np)
+        return MotorCommand(jc.q_target, jc.kp, jc.kd, tau_ff, "", self._command, self._clipped)
+
+    def step(self, measurement: Measurement, command) -> MotorCommand:
+        """One control step (ControlConfig.control_dt): observe, then the motor command."""
+        self.observe(measurement, command)
+        return self.motor_command()
+
+    # -- the motor rate -----------------------------------------------------------------------------
+    def torques(self, measurement: Measurement) -> np.ndarray:
+        """Motor torques (2, 6) N m at the motor rate: the last command's joint PD plus the stance hip's
+        torso regulation at this measurement's attitude, clipped to the torque limits. Under a fault (or
+        before the first step): pure damping -kd qd. Non-finite torques (a garbage measurement between
+        control steps) give the damping torques too; the next step latches the fault."""
+        m = measurement
+        self._poses.append(self._flatten(m))  # the pose of a later step (ControlConfig.pose_lag)
+        if self._jc is not None:
+            u = gait.joint_torques(self._jc, m.motor_q, m.motor_qd, m.quat, m.gyro, self.limit, self.ctrl, np)
+            if np.isfinite(u).all():
+                return u
+        qd = np.nan_to_num(np.asarray(m.motor_qd, np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+        return np.minimum(np.maximum(-self._damping_kd * qd, -self.limit), self.limit)
