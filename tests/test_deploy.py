@@ -1,0 +1,165 @@
+"""The robot-side controller (mjx_digit.deploy): its import chain, its input checks and safety behaviour,
+forward kinematics against MuJoCo's frames, and equality of its motor commands with the JAX controller's
+(env.step) on measurements recorded from MJX rollouts of the committed policies."""
+
+import math
+import pathlib
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjx_digit import deploy, export, state
+from mjx_digit.config import MOTOR_TORQUE_LIMIT, DeployConfig, EnvConfig
+from mjx_digit.model import indices, load_mj_model
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+POLICIES = REPO / "experiments" / "policies"
+
+
+def test_import_chain_has_no_jax_mjx_brax_or_mujoco():
+    code = ("import sys, mjx_digit.deploy; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'jax', 'jaxlib', 'mujoco', 'brax'}))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_torque_limits_are_the_models():
+    np.testing.assert_array_equal(indices().ctrl_limit, np.tile(MOTOR_TORQUE_LIMIT, (2, 1)))
+
+
+# -- a standing measurement and a walking controller --------------------------------------------------
+
+def _stand_measurement():
+    ix = indices()
+    m = load_mj_model("flat")
+    d = mujoco.MjData(m)
+    d.qpos[:] = ix.stand_qpos
+    mujoco.mj_forward(m, d)
+    return m, d, state.measurement_from_mujoco(ix, d)
+
+
+def test_fk_matches_mujoco_frames_exactly():
+    """Forward kinematics of the measured joints = MuJoCo's site and body frames at the same state (the
+    frames after mj_step are those of the state before it: recompute them first)."""
+    ix = indices()
+    m, d, _ = _stand_measurement()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        d.qpos[:] = ix.stand_qpos
+        d.qpos[ix.leg_qpos] += rng.uniform(-0.25, 0.25, size=(2, 8))
+        quat = rng.normal(size=4) * np.array([1.0, 0.1, 0.1, 1.0])
+        d.qpos[3:7] = quat / np.linalg.norm(quat)
+        mujoco.mj_kinematics(m, d)
+        fk, frames = state.from_mujoco(ix, d), state.from_mujoco_frames(ix, d)
+        np.testing.assert_allclose(fk.toe, frames.toe, atol=1e-12)
+        np.testing.assert_allclose(fk.foot_rp, frames.foot_rp, atol=1e-12)
+        np.testing.assert_allclose(fk.rpy, frames.rpy, atol=1e-12)
+        np.testing.assert_allclose(fk.vel, frames.vel, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def command_ctl():
+    return deploy.Controller.from_npz(str(POLICIES / "command.npz"))
+
+
+def test_step_gives_a_walking_command(command_ctl):
+    _, _, meas = _stand_measurement()
+    command_ctl.reset()
+    mc = command_ctl.step(meas, (0.3, 0.0, 0.0))
+    assert mc.reason == "" and not mc.clipped
+    assert mc.q_target.shape == mc.kp.shape == mc.kd.shape == mc.tau_ff.shape == (2, 6)
+    assert (mc.kp[0] > 0).all()  # the left leg swings first, on joint PD
+    tau = command_ctl.torques(meas)
+    assert tau.shape == (2, 6) and np.isfinite(tau).all()
+    assert (np.abs(tau) <= np.tile(MOTOR_TORQUE_LIMIT, (2, 1))).all()
+    # at the step's own measurement the motor law kp (q_t - q) - kd qd + tau_ff is torques()
+    law = mc.kp * (mc.q_target - meas.motor_q) - mc.kd * meas.motor_qd + mc.tau_ff
+    np.testing.assert_allclose(tau, np.clip(law, -np.asarray(MOTOR_TORQUE_LIMIT), MOTOR_TORQUE_LIMIT), atol=1e-9)
+
+
+def _assert_damping(mc, reason_part):
+    assert reason_part in mc.reason, mc.reason
+    np.testing.assert_array_equal(mc.kp, 0.0)
+    np.testing.assert_array_equal(mc.tau_ff, 0.0)
+    np.testing.assert_array_equal(mc.kd, np.tile(DeployConfig().damping_kd, (2, 1)))
+
+
+@pytest.mark.parametrize("field, index, value, why", [
+    ("motor_q", (0, 3), np.nan, "measurement.motor_q[3] = nan: non-finite"),
+    ("joint_q", (1, 0), np.inf, "measurement.joint_q[2] = inf: non-finite"),
+    ("gyro", (2,), 50.0, "measurement.gyro[2] = 50.0: out of range"),
+    ("motor_qd", (1, 5), -100.0, "measurement.motor_qd[11] = -100.0: out of range"),
+    ("quat", (0,), 0.5, "measurement.quat: norm"),
+])
+def test_bad_measurement_latches_damping(command_ctl, field, index, value, why):
+    _, _, meas = _stand_measurement()
+    command_ctl.reset()
+    assert command_ctl.step(meas, (0.3, 0.0, 0.0)).reason == ""
+    bad = np.array(getattr(meas, field), dtype=np.float64)
+    bad[index] = value
+    mc = command_ctl.step(meas._replace(**{field: bad}), (0.3, 0.0, 0.0))
+    _assert_damping(mc, why)
+    tau = command_ctl.torques(meas)  # damping only, no PD on a stale target
+    np.testing.assert_allclose(tau, -mc.kd * meas.motor_qd)
+    _assert_damping(command_ctl.step(meas, (0.3, 0.0, 0.0)), why)  # latched until reset
+    command_ctl.reset()
+    assert command_ctl.step(meas, (0.3, 0.0, 0.0)).reason == ""
+
+
+def test_fall_latches_damping(command_ctl):
+    _, _, meas = _stand_measurement()
+    command_ctl.reset()
+    tilt = EnvConfig().max_tilt + 0.05
+    quat = np.array([math.cos(tilt / 2), math.sin(tilt / 2), 0.0, 0.0])  # roll beyond the termination limit
+    _assert_damping(command_ctl.step(meas._replace(quat=quat), (0.3, 0.0, 0.0)), "fall: torso roll")
+
+
+def test_nonfinite_torques_between_steps_damp(command_ctl):
+    _, _, meas = _stand_measurement()
+    command_ctl.reset()
+    command_ctl.step(meas, (0.3, 0.0, 0.0))
+    q = np.array(meas.motor_q)
+    q[0, 0] = np.nan
+    tau = command_ctl.torques(meas._replace(motor_q=q))
+    np.testing.assert_allclose(tau, -np.tile(DeployConfig().damping_kd, (2, 1)) * meas.motor_qd)
+
+
+def test_commands_are_clipped_to_the_trained_range(command_ctl):
+    _, _, meas = _stand_measurement()
+    command_ctl.reset()
+    mc = command_ctl.step(meas, (0.9, -0.4, 0.2))
+    assert mc.clipped and mc.reason == ""
+    lo, hi = EnvConfig().command_vx_range[1], EnvConfig().command_vy_range[0]
+    np.testing.assert_allclose(mc.command, [lo, hi, 0.2])
+    assert not command_ctl.step(meas, (0.2, 0.1, 0.2)).clipped
+    mc = command_ctl.step(meas, (np.nan, 0.0, 0.0))
+    _assert_damping(mc, "command")
+    slope = deploy.Controller.from_npz(str(POLICIES / "slope.npz"))
+    mc = slope.step(meas, (0.8, 0.0, 0.0))
+    assert mc.clipped and mc.command[0] == DeployConfig().terrain_vx_range[1]
+
+
+def test_bad_input_is_a_clear_error(command_ctl, tmp_path):
+    _, _, meas = _stand_measurement()
+    with pytest.raises(ValueError, match=r"measurement.motor_q: shape \(12,\), expected \(2, 6\)"):
+        command_ctl.step(meas._replace(motor_q=np.zeros(12)), (0.3, 0.0, 0.0))
+    with pytest.raises(ValueError, match=r"command: shape \(2,\)"):
+        command_ctl.step(meas, (0.3, 0.0))
+    with pytest.raises(ValueError, match="not a state.Measurement"):
+        command_ctl.step({"quat": meas.quat}, (0.3, 0.0, 0.0))
+    with pytest.raises(export.PolicyFileError, match="not a readable .npz"):
+        deploy.Controller.from_npz(str(tmp_path / "missing.npz"))
+    # a well-formed file whose controller constants are not this controller's
+    data = dict(np.load(POLICIES / "stair.npz"))
+    data["swing_height"] = np.float32(0.3)
+    np.savez(tmp_path / "other.npz", **data)
+    with pytest.raises(export.PolicyFileError, match="swing_height"):
+        deploy.Controller.from_npz(str(tmp_path / "other.npz"))
+    data = dict(np.load(POLICIES / "stair.npz"))
+    data["M"] = data["M"][:4]
+    np.savez(tmp_path / "shape.npz", **data)
+    with pytest.raises(export.PolicyFileError, match="field 'M': shape"):
+        deploy.Controller.from_npz(str(tmp_path / "shape.npz"))
