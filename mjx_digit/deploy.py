@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mjx_digit import export, gait, policy, state
+from mjx_digit import fastnp as xp
 from mjx_digit.config import MOTOR_TORQUE_LIMIT, ControlConfig, DeployConfig, EnvConfig, control_config
 from mjx_digit.state import MEASUREMENT_SHAPES, Measurement
 
@@ -174,7 +175,7 @@ class Controller:
         if not why:
             meas = _unflatten(flat)
             pose = _unflatten(self._poses[0]) if len(self._poses) == self.pose_lag_calls else None
-            robot = state.from_measurement(meas, np, pose)
+            robot = state.from_measurement(meas, xp, pose)
             if not (np.isfinite(robot.toe).all() and np.isfinite(robot.rpy).all() and np.isfinite(robot.foot_rp).all()):
                 why = "pose measurement (ControlConfig.pose_lag old, from torques()) is non-finite"
             elif abs(robot.rpy[0]) > self.max_tilt or abs(robot.rpy[1]) > self.max_tilt:
@@ -183,8 +184,8 @@ class Controller:
             self.fault = why
         if self.fault:
             return self.fault
-        gs = gait.init_gait(robot, np) if self.gait is None else self.gait
-        self.gait, self.obs = gait.observe(gs, robot, self._command, self.ctrl, np)
+        gs = gait.init_gait(robot, xp) if self.gait is None else self.gait
+        self.gait, self.obs = gait.observe(gs, robot, self._command, self.ctrl, xp)
         self.robot, self._meas = robot, meas
         return ""
 
@@ -195,9 +196,9 @@ class Controller:
             z = np.zeros((2, 6))
             return MotorCommand(z, z, self._damping_kd, z, self.fault or "no measurement observed yet",
                                 self._command, self._clipped)
-        self.action = policy.act(self.M, self.obs, self.obs_mean, self.obs_std, self.action_offset, self.ctrl, np)
-        jc = self._jc = gait.joint_command(self.gait, self.robot, self.action, self.ctrl, np)
-        tau_ff = gait.torso_regulation(jc.stance, self._meas.quat, self._meas.gyro, self.ctrl, np)
+        self.action = policy.act(self.M, self.obs, self.obs_mean, self.obs_std, self.action_offset, self.ctrl, xp)
+        jc = self._jc = gait.joint_command(self.gait, self.robot, self.action, self.ctrl, xp)
+        tau_ff = gait.torso_regulation(jc.stance, self._meas.quat, self._meas.gyro, self.ctrl, xp)
         return MotorCommand(jc.q_target, jc.kp, jc.kd, tau_ff, "", self._command, self._clipped)
 
     def step(self, measurement: Measurement, command) -> MotorCommand:
@@ -214,7 +215,7 @@ class Controller:
         m = measurement
         self._poses.append(self._flatten(m))  # the pose of a later step (ControlConfig.pose_lag)
         if self._jc is not None:
-            u = gait.joint_torques(self._jc, m.motor_q, m.motor_qd, m.quat, m.gyro, self.limit, self.ctrl, np)
+            u = gait.joint_torques(self._jc, m.motor_q, m.motor_qd, m.quat, m.gyro, self.limit, self.ctrl, xp)
             if np.isfinite(u).all():
                 return u
         qd = np.nan_to_num(np.asarray(m.motor_qd, np.float64), nan=0.0, posinf=0.0, neginf=0.0)

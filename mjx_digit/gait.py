@@ -48,7 +48,10 @@ def _unstack(a):
 
 
 def _pick(rows, i):
-    """rows[i] for a traced or concrete i in {0, 1}, without gather on a side index."""
+    """rows[i] for a traced or concrete i in {0, 1}, without gather on a side index (a concrete NumPy i,
+    on the robot, indexes: the same value, without three array operations)."""
+    if isinstance(i, (np.ndarray, np.integer, int)):
+        return rows[int(i)]
     return rows[0] * (1 - i) + rows[1] * i
 
 
