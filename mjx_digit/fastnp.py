@@ -5,6 +5,7 @@ kinematics.py, trajectory.py, policy.py, state.py); only the namespace differs.
 
 - `stack`: `np.asarray` of the list (about 0.3 us for a few scalars, against 3 us for `np.stack`).
 - `clip`: `np.minimum(np.maximum(...))` (1 us, against 2-2.5 us for `np.clip` on a scalar or a (2,) array).
+- `where` with a scalar condition and operands of one shape: the operand picked (np.where: 1.3 us).
 - `broadcast_to`: the array itself when it has the shape already (np.broadcast_to: 8 us).
 """
 
@@ -13,7 +14,7 @@ from __future__ import annotations
 import numpy as _np
 from numpy import *  # noqa: F401,F403  (the namespace: everything else is NumPy's own)
 
-__all__ = [name for name in dir(_np) if not name.startswith("_")] + ["stack", "clip", "broadcast_to"]  # noqa: PLE0604
+__all__ = [name for name in dir(_np) if not name.startswith("_")] + ["stack", "clip", "broadcast_to", "where"]  # noqa: PLE0604
 
 
 def stack(arrays, axis=0):
@@ -36,3 +37,13 @@ def broadcast_to(a, shape):
     if _np.shape(a) == tuple(shape):
         return _np.asarray(a)
     return _np.broadcast_to(a, shape)
+
+
+_SCALAR_BOOL = (bool, _np.bool_)
+
+
+def where(condition, x, y):
+    """np.where; with a scalar condition and x, y of one shape, the one picked (as an array)."""
+    if type(condition) in _SCALAR_BOOL and _np.shape(x) == _np.shape(y):
+        return _np.asarray(x if condition else y)
+    return _np.where(condition, x, y)

@@ -76,7 +76,8 @@ def rpy_from_matrix(R, xp):
 def yaw_rotation_t(yaw, xp):
     """R_z(yaw)^T: maps world vectors into the heading frame."""
     c, s = xp.cos(yaw), xp.sin(yaw)
-    z, o = xp.zeros_like(c), xp.ones_like(c)
+    z = 0.0 * c
+    o = z + 1.0
     return xp.stack([xp.stack([c, s, z]), xp.stack([-s, c, z]), xp.stack([z, z, o])])
 
 

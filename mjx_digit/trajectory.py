@@ -14,7 +14,7 @@ from mjx_digit.config import ControlConfig
 
 def mirror(p, side, xp):
     """Left-equivalent <-> actual coordinates of a leg: y is negated for the right leg (side = -1)."""
-    one = xp.ones_like(side)
+    one = 0.0 * side + 1.0
     return p * xp.stack([one, side, one])
 
 
