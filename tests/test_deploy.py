@@ -163,3 +163,28 @@ def test_bad_input_is_a_clear_error(command_ctl, tmp_path):
     np.savez(tmp_path / "shape.npz", **data)
     with pytest.raises(export.PolicyFileError, match="field 'M': shape"):
         deploy.Controller.from_npz(str(tmp_path / "shape.npz"))
+
+
+def test_native_episodes_run_the_deploy_controller(monkeypatch):
+    """rollout.native_episode (the native backend of evaluation.run) drives deploy.Controller through
+    the MjData -> Measurement adapter only."""
+    from mjx_digit import evaluation, rollout
+
+    calls = {"observe": 0, "torques": 0}
+    observe, torques = deploy.Controller.observe, deploy.Controller.torques
+
+    def counted_observe(self, m, c):
+        assert isinstance(m, state.Measurement)
+        calls["observe"] += 1
+        return observe(self, m, c)
+
+    def counted_torques(self, m):
+        calls["torques"] += 1
+        return torques(self, m)
+
+    monkeypatch.setattr(deploy.Controller, "observe", counted_observe)
+    monkeypatch.setattr(deploy.Controller, "torques", counted_torques)
+    ne = evaluation.native_setup(str(POLICIES / "command.npz"), evaluation.Scenario(), 0.4)
+    acc, _ = rollout.native_episode(ne.m, ne.env, ne.walker, ne.qpos0, ne.terrain, ne.command)
+    n = ne.env.n_control
+    assert calls == {"observe": n + 1, "torques": n * ne.env.n_sub}
