@@ -91,7 +91,6 @@ def rotation_from_quat(quat, xp):
     ])
 
 
-_SIDE = np.array([1.0, -1.0])
 
 
 def leg_joints(meas: Measurement, xp):
@@ -114,7 +113,8 @@ def from_measurement(meas: Measurement, xp, pose: Measurement | None = None,
     q = leg_joints(meas, xp)
     qp = q if pose is meas else leg_joints(pose, xp)
     qd = xp.concatenate([meas.motor_qd[:, 0:4], meas.joint_qd, meas.motor_qd[:, 4:6]], axis=1)
-    side = xp.asarray(_SIDE, dtype=q.dtype)
+    row = R[2]
+    # one leg at a time (side +-1.0): on NumPy, scalar operations cost a fraction of (2,)-array ones
     return RobotState(
         rpy=xp.stack([roll, pitch, yaw]),
         gyro=meas.gyro,
@@ -122,8 +122,9 @@ def from_measurement(meas: Measurement, xp, pose: Measurement | None = None,
         q=q,
         qd=qd,
         spring=meas.joint_q[:, 0],
-        toe=kinematics.leg_fk(qp[:, 0:6], side, xp, model),
-        foot_rp=kinematics.foot_roll_pitch(qp, side, R[2], xp, model),
+        toe=xp.stack([kinematics.leg_fk(qp[0, 0:6], 1, xp, model), kinematics.leg_fk(qp[1, 0:6], -1, xp, model)]),
+        foot_rp=xp.stack([kinematics.foot_roll_pitch(qp[0], 1.0, row, xp, model),
+                          kinematics.foot_roll_pitch(qp[1], -1.0, row, xp, model)]),
     )
 
 
