@@ -3,8 +3,9 @@
 One control step = `n_sub` simulation steps: contact logic, policy, trajectory and IK at the control
 rate, joint PD plus torso regulation at the simulation rate. The MJX episode is `env.episode` (one
 `jit`-compiled `lax.scan`, training and evaluation alike), built on `simulate_mjx` here; `native_episode`
-runs the very same steps of `env.step` over NumPy in a Python loop on a native `mujoco.MjData` (float64),
-with the same terminations, pushes and metrics (metrics.py).
+runs the robot's controller (deploy.Controller: the very steps of `env.step` over NumPy, float64) in a
+Python loop on a native `mujoco.MjData`, through the adapter state.measurement_from_mujoco, with the same
+terminations, pushes and metrics (metrics.py).
 """
 
 from __future__ import annotations
