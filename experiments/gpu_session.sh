@@ -132,7 +132,7 @@ print("M identical" if np.array_equal(a, b) else f"M differs by up to {abs(a - b
       limits)
         # the three policies x two backends bisected at once; each native bisection on a third of the cores
         w=$(( cores / 3 > 1 ? cores / 3 : 1 ))
-        python3 experiments/limits.py --backend both --parallel --workers "$w" > "$logs/limits.log" 2>&1 &
+        python3 experiments/limits.py --steps "${STEPS:-6}" --backend "${BACKEND:-both}" --parallel --workers "$w" > "$logs/limits.log" 2>&1 &
         folders="limits" ;;
       *) echo "unknown part $part: expected sweeps or limits" >&2; exit 2 ;;
     esac

@@ -385,6 +385,40 @@ def report(results_root: pathlib.Path) -> str:
     return "\n".join(lines)
 
 
+def merge(docs: list[dict]) -> dict:
+    """One results document from runs of the same configuration in different backends (e.g. MJX on a GPU
+    host, native MuJoCo elsewhere): the union of their backends' columns. ValueError if the runs differ in
+    anything but their backends."""
+    same = ("steps", "episodes", "seconds", "threshold", "seed", "kinds", "brackets", "quick")
+    first = docs[0]
+    for d in docs[1:]:
+        diff = [k for k in same if d.get(k) != first.get(k)]
+        if diff:
+            raise ValueError(f"the runs differ in {', '.join(diff)}: only runs of one configuration merge")
+        if set(d["backends"]) & set(first["backends"]):
+            raise ValueError(f"both runs have backend(s) {sorted(set(d['backends']) & set(first['backends']))}")
+    out = json.loads(json.dumps(first))
+    for d in docs[1:]:
+        out["backends"] += d["backends"]
+        out["complete"] = bool(out.get("complete")) and bool(d.get("complete"))
+        out["command"] += " ; " + d["command"]
+        out["total_wall_s"] = max(out.get("total_wall_s") or 0.0, d.get("total_wall_s") or 0.0)
+        for pol, entry in d["policies"].items():
+            mine = out["policies"].setdefault(pol, json.loads(json.dumps(entry)) | {"wall_s": {}, "limits_by_backend": [],
+                                                                                   "limits": {k: {} for k in entry["limits"]}})
+            mine["task"] = mine.get("task") or entry.get("task")
+            mine["wall_s"].update(entry["wall_s"])
+            mine["limits_by_backend"] += [b for b in entry["limits_by_backend"] if b not in mine["limits_by_backend"]]
+            for k, per_backend in entry["limits"].items():
+                mine["limits"].setdefault(k, {}).update(per_backend)
+    order = [b for b in ("mjx", "mujoco") if b in out["backends"]]
+    out["backends"] = order
+    for entry in out["policies"].values():
+        entry["limits_by_backend"] = [b for b in order if b in entry["limits_by_backend"]]
+    out["command"] = "merged: " + out["command"]
+    return out
+
+
 # ---------------------------------------------------------------- command line
 
 def _parse_bracket(text: str) -> tuple[str, tuple[float, float]]:
@@ -412,7 +446,20 @@ def main(argv=None) -> int:
                    help="bisect every policy x backend at once (threads; native episodes on --workers processes each)")
     p.add_argument("--bracket", action="append", default=[], metavar="KIND=LO,HI",
                    help="override a kind's bracket (easy end LO, hard end HI); repeatable")
+    p.add_argument("--merge", nargs="+", type=pathlib.Path, metavar="DIR",
+                   help="merge the results.json of these runs (one configuration, other backends) into --out and stop")
     args = p.parse_args(argv)
+    if args.merge:
+        try:
+            merged = merge([json.loads((d / "results.json").read_text()) for d in args.merge])
+        except (OSError, ValueError, KeyError) as e:
+            common.fail(f"--merge: {e}")
+        out = common.out_dir(args, NAME)
+        write_outputs(merged, out)
+        print(table_md(merged))
+        print(interpretation(merged))
+        print(f"wrote {out}")
+        return 0
     steps = args.steps if args.steps is not None else (2 if args.quick else 6)
     episodes = args.episodes if args.episodes is not None else (2 if args.quick else 16)
     seconds = args.seconds if args.seconds is not None else (4.0 if args.quick else 20.0)

@@ -85,6 +85,23 @@ def test_tiny_run(tmp_path):
     assert "![limits](limits/limits.png)" in md and "Paper figures met" in md and "| incline (slope) |" in md
     assert "No results" in limits.report(tmp_path / "nowhere")
 
+    # the same configuration's run in another backend merges into one document with both columns
+    other = json.loads(json.dumps(res).replace('"mujoco"', '"mjx"'))
+    other_dir = tmp_path / "other"
+    other_dir.mkdir()
+    (other_dir / "results.json").write_text(json.dumps(other))
+    merged_dir = tmp_path / "merged"
+    p = _run("--merge", str(out), str(other_dir), "--out", str(merged_dir))
+    assert p.returncode == 0, p.stderr
+    merged = json.loads((merged_dir / "results.json").read_text())
+    assert merged["backends"] == ["mjx", "mujoco"] and merged["policies"]["slope"]["limits_by_backend"] == ["mjx", "mujoco"]
+    assert set(merged["policies"]["slope"]["limits"]["incline"]) == {"mjx", "mujoco"}
+    assert "slope (mjx)" in (merged_dir / "table.md").read_text()
+    with pytest.raises(ValueError, match="both runs have"):
+        limits.merge([res, res])
+    with pytest.raises(ValueError, match="differ in episodes"):
+        limits.merge([res, other | {"episodes": 3}])
+
 
 @pytest.mark.parametrize("args", [
     ["--policies", "slope,walker"],
