@@ -10,7 +10,7 @@ the kind's bracket [easy end, hard end] finds the hardest value at which at leas
 | decline    | `slope:X`                                  | [0, -30] deg   |
 | stair_up   | `stairs:0.4,X` (0.4 m treads)              | [0, 0.25] m    |
 | stair_down | `stairs:0.4,X`                             | [0, -0.25] m   |
-| forward    | flat, v_x^d = X                            | [0, 1.0] m/s   |
+| forward    | flat, v_x^d = X                            | [0.2, 1.0] m/s |
 | backward   | flat, v_x^d = X                            | [0, -1.0] m/s  |
 | sideways   | flat, v_x^d = 0, v_y^d = X                 | [0, 0.5] m/s   |
 | turn       | flat, v_x^d = 0, heading turning at X      | [0, 60] deg/s  |
@@ -100,7 +100,9 @@ KINDS = {k.name: k for k in (
     Kind("decline", "decline (slope)", "deg", (0.0, -30.0), "hfield", _TERRAIN_OK, -20.0, "slope"),
     Kind("stair_up", "stair up (0.4 m tread)", "m", (0.0, 0.25), "hfield", _TERRAIN_OK, 0.15, "stair"),
     Kind("stair_down", "stair down (0.4 m tread)", "m", (0.0, -0.25), "hfield", _TERRAIN_OK),
-    Kind("forward", "forward v_x^d", "m/s", (0.0, 1.0), "flat", _SPEED_OK, 0.5, "command"),
+    # forward starts at the terrain policies' training target 0.2 m/s: they were never trained to stand
+    # (their step length has a fixed 0.1 m part), so v_x^d = 0 is not the easy end of their forward range
+    Kind("forward", "forward v_x^d", "m/s", (0.2, 1.0), "flat", _SPEED_OK, 0.5, "command"),
     Kind("backward", "backward v_x^d", "m/s", (0.0, -1.0), "flat", _SPEED_OK),
     Kind("sideways", "sideways v_y^d", "m/s", (0.0, 0.5), "flat", _SPEED_OK),
     Kind("turn", "turn in place (yaw rate)", "deg/s", (0.0, 60.0), "flat", _TURN_OK),

@@ -34,6 +34,13 @@ through `mjx_digit.evaluation` (metrics: `mjx_digit/metrics.py`). Where a table 
 batched) and in native MuJoCo (float64): that is the sim-to-sim check (experiment 6). Every number below
 is measured; nothing is tuned to this report. Success means the robot walked the whole episode without a
 fall (pelvis below 0.6 m above the terrain, torso tilt beyond 0.6 rad, or a non-finite state).
+
+How much a success rate of 16 episodes says: near a policy's limit the outcome of an episode is chaotic.
+The same native (float64) slope sweep, same code and inputs, run on this project's 2-core CPU machine and
+on the GPU host's CPU gave at -11 deg 0.81 and 0.44, at -10 deg 0.88 and 0.69, at +15 deg 0.56 and 0.81
+(the last digits of MuJoCo's arithmetic differ between the two processors); well inside the limits both
+gave 1.00. Read a limit as good to about one or two degrees (or the equivalent), not to the bisection's
+resolution.
 """
 
 
