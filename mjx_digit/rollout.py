@@ -138,7 +138,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     fell = False
     logs = [] if log else None
     for t in range(env.n_control):
-        mc = ctl.motor_command()
+        ctl.motor_command()  # policy, trajectory, IK: the command torques() applies this step
         a = ctl.action
         work_abs = work_pos = 0.0
         force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np)
