@@ -269,7 +269,7 @@ def table_md(res: dict) -> str:
     lines = [head, "|" + "---|" * (len(cols) + 2)]
     for k in res["kinds"]:
         kind = KINDS[k]
-        row = [cell(k, res["policies"][p]["limits"][k].get(b)) for p, b in cols]
+        row = [cell(k, res["policies"][p]["limits"].get(k, {}).get(b)) for p, b in cols]
         paper = "—" if kind.paper is None else f"{fmt(k, kind.paper)} ({kind.paper_policy})"
         lines.append(f"| {kind.label} | " + " | ".join(row) + f" | {paper} |")
     return "\n".join(lines) + "\n"
@@ -279,7 +279,9 @@ def csv_rows(res: dict) -> list[dict]:
     rows = []
     for p, b in columns(res):
         for k in res["kinds"]:
-            r = res["policies"][p]["limits"][k][b]
+            r = res["policies"][p]["limits"].get(k, {}).get(b)
+            if r is None:
+                continue
             rows.append({"policy": p, "backend": b, "kind": k, "unit": KINDS[k].unit, "limit": r["limit"],
                          "status": r["status"], "last_pass": (r["bracket"] or [None, None])[0],
                          "first_fail": (r["bracket"] or [None, None])[1], "width": r["width"],
@@ -299,7 +301,7 @@ def interpretation(res: dict) -> str:
         for b in res["backends"]:
             best = None
             for p in pols:
-                r = res["policies"][p]["limits"][k].get(b)
+                r = res["policies"][p]["limits"].get(k, {}).get(b)
                 if r is None:
                     continue
                 v = r["limit"]
@@ -332,7 +334,9 @@ def plot(res: dict, path: pathlib.Path) -> None:
         kind = KINDS[k]
         lo, hi = res["brackets"][k]
         for i, (p, b) in enumerate(cols):
-            r = res["policies"][p]["limits"][k][b]
+            r = res["policies"][p]["limits"].get(k, {}).get(b)
+            if r is None:  # a merged run that did not bisect this kind in this backend
+                continue
             v = 0.0 if r["limit"] is None else r["limit"]
             ax.bar(i, v, width=0.6, color=colors.get(b, "tab:gray"), alpha=0.85)
             if r["status"] == "bracketed":  # the first failing point above the bar
@@ -389,18 +393,23 @@ def report(results_root: pathlib.Path) -> str:
 
 def merge(docs: list[dict]) -> dict:
     """One results document from runs of the same configuration in different backends (e.g. MJX on a GPU
-    host, native MuJoCo elsewhere): the union of their backends' columns. ValueError if the runs differ in
-    anything but their backends."""
-    same = ("steps", "episodes", "seconds", "threshold", "seed", "kinds", "brackets", "quick")
+    host, native MuJoCo elsewhere): the union of their backends' columns (a run may cover fewer policies
+    or kinds; its missing cells stay empty). ValueError if the runs differ in sizes, threshold, seed or the
+    bracket of a kind both have."""
+    same = ("steps", "episodes", "seconds", "threshold", "seed", "quick")
     first = docs[0]
     for d in docs[1:]:
         diff = [k for k in same if d.get(k) != first.get(k)]
+        diff += [f"the bracket of {k}" for k in set(d["kinds"]) & set(first["kinds"]) if d["brackets"][k] != first["brackets"][k]]
         if diff:
             raise ValueError(f"the runs differ in {', '.join(diff)}: only runs of one configuration merge")
         if set(d["backends"]) & set(first["backends"]):
             raise ValueError(f"both runs have backend(s) {sorted(set(d['backends']) & set(first['backends']))}")
     out = json.loads(json.dumps(first))
     for d in docs[1:]:
+        out["kinds"] = [k for k in KINDS if k in out["kinds"] or k in d["kinds"]]
+        for key in ("brackets", "success", "units", "paper"):
+            out[key] = {**d.get(key, {}), **out.get(key, {})}
         out["backends"] += d["backends"]
         out["complete"] = bool(out.get("complete")) and bool(d.get("complete"))
         out["command"] += " ; " + d["command"]
