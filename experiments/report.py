@@ -45,7 +45,12 @@ resolution.
 
 
 def _provenance(root: pathlib.Path) -> str:
+    """Where the numbers come from: `provenance.md` beside the results (written by whoever ran them: which
+    machine and code made which folder), the GPU card of `card.txt`, and the commit the report is written at."""
     lines = []
+    note = root / "provenance.md"
+    if note.exists():
+        lines.append(note.read_text().strip())
     card = root / "card.txt"
     if card.exists():
         lines.append(f"GPU run: {' / '.join(l.strip() for l in card.read_text().splitlines() if l.strip())}.")
