@@ -63,9 +63,20 @@ def _provenance(root: pathlib.Path) -> str:
     return "\n".join(lines)
 
 
+def _videos(root: pathlib.Path) -> str:
+    """The committed videos of native episodes (python -m mjx_digit.render), linked relative to the report."""
+    media = root.parent / "media"
+    films = sorted(media.glob("*.mp4")) if media.is_dir() else []
+    if not films:
+        return ""
+    lines = ["## Videos", "", "One native MuJoCo episode each (`python -m mjx_digit.render`, commands in the README):", ""]
+    lines += [f"- [{f.stem}](../media/{f.name})" for f in films]
+    return "\n".join(lines) + "\n"
+
+
 def build(root: pathlib.Path) -> str:
     parts = [HEADER, _provenance(root)]
-    for section in (sweeps.report, limits.report, pushes.report):
+    for section in (sweeps.report, limits.report, pushes.report, _videos):
         try:
             parts.append(section(root))
         except (OSError, KeyError, ValueError, json.JSONDecodeError) as error:
