@@ -371,7 +371,7 @@ def report(results_root: pathlib.Path) -> str:
     """The markdown section of this experiment for the results report: the table, the figure, one line
     of interpretation and the command; from <results_root>/limits, else limits-quick."""
     results_root = pathlib.Path(results_root)
-    lines = ["## Limits (Section V, experiment 3)", ""]
+    lines = ["### Limits (experiment 3)", ""]
     for folder in (NAME, f"{NAME}-quick"):
         f = results_root / folder / "results.json"
         if f.exists():

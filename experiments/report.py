@@ -60,7 +60,7 @@ def _provenance(root: pathlib.Path) -> str:
         lines.append(f"Report written {datetime.date.today().isoformat()} at commit {commit}.")
     except (OSError, subprocess.CalledProcessError):
         pass
-    return "\n".join(lines)
+    return "\n\n".join(lines)
 
 
 def _videos(root: pathlib.Path) -> str:
