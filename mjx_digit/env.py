@@ -271,21 +271,22 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
         live = ~s.done
         a = policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp)
         w = live.astype(jnp.float32)
-        force = disturbance.force(s.pushes, s.t * env.ctrl.control_dt, s.robot.rpy[2], jnp)
         s2 = step(env, mx, s, a)
         pos = s2.data.qpos[0:3]
+        height = pos[2] - _terrain_height(env, s2.terrain, pos)
         along = jnp.dot(pos[0:2] - s0.data.qpos[0:2], _heading(s2.command))
         counts = live & ~s2.fell
         m = metrics.update(
             acc[3], counts, s2.fell, rpy=s2.robot.rpy, heading_err=gait.heading_error(s2.command, s2.robot.rpy[2], jnp),
-            height_err=pos[2] - _terrain_height(env, s2.terrain, pos) - env.nominal_height, along=along,
+            height_err=height - env.nominal_height, along=along,
             vel=s2.gait.vel[0:2], vel_err=jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2]), work_abs=s2.work[0], work_pos=s2.work[1],
             cfg=env.eval_cfg, xp=jnp)
         acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w, m)
         out = s2.reward
         if log:
             d = s2.data
-            out = (out, StepLog(pos=pos, height=pos[2] - _terrain_height(env, s2.terrain, pos), rpy=s2.robot.rpy,
+            force = disturbance.force(s.pushes, s.t * env.ctrl.control_dt, s.robot.rpy[2], jnp)  # at the step's start
+            out = (out, StepLog(pos=pos, height=height, rpy=s2.robot.rpy,
                                 command=s2.command, action=a, q=d.qpos[ix.act_qpos], qd=d.qvel[ix.act_qvel],
                                 contact=s2.gait.contact, touch=d.sensordata[ix.touch_adr], swing=s2.gait.swing,
                                 force=force, live=counts, nan=s2.nan))

@@ -98,13 +98,14 @@ def command_of(sc: Scenario, task: str) -> tuple[np.ndarray, np.ndarray]:
             np.array([0.0, 0.0, math.radians(sc.yaw_rate_deg_s)], np.float32))
 
 
-def eval_env(pol: Policy, seconds: float, ground: str, noise: float = 0.02, fall_height: float | None = None) -> envlib.Env:
+def eval_env(pol: Policy, seconds: float, ground: str, noise: float = 0.02, fall_height: float | None = None,
+             eval_cfg: EvalConfig = EvalConfig()) -> envlib.Env:
     """The environment an evaluation runs: the training environment's terminations, except that
     walking backwards is no fall here (a command may ask for it), and commands follow the scenario."""
     base = EnvConfig()
     cfg = dataclasses.replace(base, episode_seconds=seconds, init_noise=noise, random_commands=False, max_backward=math.inf,
                               fall_height=base.fall_height if fall_height is None else fall_height)
-    return envlib.Env(pol.task, ctrl=pol.ctrl, env=cfg, controller=pol.controller, ground=ground)
+    return envlib.Env(pol.task, ctrl=pol.ctrl, env=cfg, controller=pol.controller, ground=ground, eval_cfg=eval_cfg)
 
 
 class Result(NamedTuple):
@@ -117,6 +118,24 @@ class Result(NamedTuple):
     summaries: list
     logs: object
     wall_s: float
+
+
+def _ground(scenarios) -> str:
+    """The plane where every scenario is flat ground (cheaper to collide), else the heightfield."""
+    return "flat" if all(sc.terrain.strip() in ("flat", "train:command") for sc in scenarios) else "hfield"
+
+
+def _start_qpos(env: envlib.Env, keys) -> np.ndarray:
+    """The members' initial qpos (n, nq) as env.reset draws it (the joint noise from the first of its three
+    keys), for the native episodes, so both backends start alike."""
+    return np.asarray(jax.vmap(lambda k: envlib.initial_qpos(env, jax.random.split(k, 3)[0]))(keys), np.float64)
+
+
+def _with_terrain(m, ground: str, ter: terrain.Terrain, tcfg: TerrainConfig):
+    """The native model `m` carrying terrain `ter` (written into its heightfield; the plane needs nothing)."""
+    if ground == "hfield":
+        terrain.set_native_hfield(m, ter, tcfg)
+    return m
 
 
 def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: TerrainConfig):
@@ -137,13 +156,11 @@ def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: Terra
 
 def _native_job(job):
     """One native episode (top level so that a process pool can run it)."""
-    name, seconds, ground, noise, fall_height, qpos0, family, params, command, rate, pushes, log = job
+    name, seconds, ground, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, pushes, log = job
     pol = load_policy(name)
-    env = eval_env(pol, seconds, ground, noise, fall_height)
-    m = _native_model(ground, env.terrain_cfg)
+    env = eval_env(pol, seconds, ground, noise, fall_height, eval_cfg)
     ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
-    if ground == "hfield":
-        terrain.set_native_hfield(m, ter, env.terrain_cfg)
+    m = _with_terrain(_native_model(ground, env.terrain_cfg), ground, ter, env.terrain_cfg)
     acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log)
     if logs is not None:
         logs = envlib.StepLog(*(np.stack(x) for x in zip(*logs)))
@@ -169,15 +186,12 @@ def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, 
     model is a fresh MjModel of its own."""
     sc.check()
     pol = load_policy(policy_name)
-    ground = "flat" if sc.terrain.strip() in ("flat", "train:command") else "hfield"
+    ground = _ground([sc])
     env = eval_env(pol, seconds, ground, noise, fall_height)
     keys, ters, command, rate, pushes = _member_inputs(pol, [sc], e + 1, seed, env.terrain_cfg)
-    qpos0 = np.asarray(envlib.initial_qpos(env, jax.random.split(keys[e], 3)[0]), np.float64)
     ter = terrain.Terrain(np.int32(ters.family[e]), np.asarray(ters.params[e], np.float32))
-    m = load_mj_model(ground, env.terrain_cfg)
-    if ground == "hfield":
-        terrain.set_native_hfield(m, ter, env.terrain_cfg)
-    return NativeEpisode(m, env, pol.walker, qpos0, ter, command[e], rate[e], pushes[e])
+    m = _with_terrain(load_mj_model(ground, env.terrain_cfg), ground, ter, env.terrain_cfg)
+    return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e])
 
 
 _MODELS: dict = {}
@@ -217,8 +231,8 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
         sc.check()
     pol = load_policy(policy_name)
     t0 = time.perf_counter()
-    ground = "flat" if all(sc.terrain.strip() in ("flat", "train:command") for sc in scenarios) else "hfield"
-    env = dataclasses.replace(eval_env(pol, seconds, ground, noise, fall_height), eval_cfg=eval_cfg)
+    ground = _ground(scenarios)
+    env = eval_env(pol, seconds, ground, noise, fall_height, eval_cfg)
     tcfg = env.terrain_cfg
     keys, ters, command, rate, pushes = _member_inputs(pol, scenarios, episodes, seed, tcfg)
     n = len(command)
@@ -226,9 +240,8 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     if backend == "mjx":
         accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch, min_batch)
     else:
-        # the MJX episode's initial state (env.reset draws the joint noise from the first of three keys)
-        qpos0 = np.asarray(jax.vmap(lambda k: envlib.initial_qpos(env, jax.random.split(k, 3)[0]))(keys), np.float64)
-        jobs = [(policy_name, seconds, ground, noise, fall_height, qpos0[i], int(ters.family[i]), ters.params[i],
+        qpos0 = _start_qpos(env, keys)
+        jobs = [(policy_name, seconds, ground, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
                  command[i], rate[i], pushes[i], log) for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:

@@ -141,7 +141,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         ctl.motor_command()  # policy, trajectory, IK: the command torques() applies this step
         a = ctl.action
         work_abs = work_pos = 0.0
-        force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np)
+        force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np) if log else None
         for i in range(n_sub):
             meas = state.measurement_from_mujoco(ix, d)
             u = ctl.torques(meas)
