@@ -33,6 +33,8 @@ METRIC_COLUMNS = ("iteration", "return_mean", "return_max", "return_best_dir", "
                   "survival_rate", "nan_count", "sigma_r", "update_norm", "update_skipped",
                   "normalizer_skipped", "iteration_s", "env_steps_per_s")
 
+DEFAULT_COMPILE_CACHE = os.path.join("~", ".cache", "mjx_digit", "jax")
+
 Progress = Callable[[int, Mapping[str, float]], None]
 
 
@@ -67,6 +69,33 @@ def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -
         other = [key for key in ("M0", "mask", "run") if saved.get(key) != current.get(key)]
         raise RunDirError(f"{path} was written by a run with another configuration "
                           f"(differs in {diff + other}); use a new --run-dir")
+
+
+def read_config(path: str) -> dict[str, Any]:
+    """A run directory's config.json; RunDirError naming the file if it is not a JSON object."""
+    try:
+        with open(path) as f:
+            saved = json.load(f)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise RunDirError(f"{path} cannot be read as a run's configuration ({error}); "
+                          "repair or delete it, or use a new --run-dir") from None
+    if not isinstance(saved, dict) or not {"ars", "M0", "mask", "run"} <= set(saved):
+        raise RunDirError(f"{path} is not a run's configuration (expected a JSON object with the keys "
+                          "ars, M0, mask, run); repair or delete it, or use a new --run-dir")
+    return saved
+
+
+def enable_compilation_cache(path: str | None) -> str | None:
+    """Turn on JAX's persistent compilation cache in directory `path` (created); "" or None: off.
+    A second launch of the same configuration then loads its compiled iteration instead of compiling."""
+    if not path:
+        return None
+    path = os.path.abspath(os.path.expanduser(path))
+    os.makedirs(path, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return path
 
 
 def _rewrite_csv(path: str, last_iteration: int) -> None:
@@ -120,8 +149,7 @@ def run_training(
     state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed), devices, normalizer_prior)
     record = _config_record(cfg, np.asarray(state.M), np.asarray(state.mask), run_info or {})
     if os.path.exists(config_path):
-        with open(config_path) as f:
-            _check_same_run(json.load(f), record, config_path)
+        _check_same_run(read_config(config_path), record, config_path)
 
     manager = ocp.CheckpointManager(
         os.path.join(run_dir, "checkpoints"),
@@ -139,8 +167,10 @@ def run_training(
             except ValueError as error:  # orbax: the saved tree is not this trainer's state
                 raise RunDirError(f"{run_dir}: the checkpoint of iteration {latest} does not hold this trainer's "
                                   f"state (written by another version of mjx_digit?): {str(error)[:400]}") from error
-        with open(config_path, "w") as f:
+        tmp = f"{config_path}.tmp{os.getpid()}"
+        with open(tmp, "w") as f:
             json.dump(record, f, indent=2)
+        os.replace(tmp, config_path)  # atomic: a kill leaves the old file or the new one
         start = int(state.iteration)
         _rewrite_csv(csv_path, start)
         new_csv = not os.path.exists(csv_path)
@@ -229,6 +259,10 @@ def _parser() -> argparse.ArgumentParser:
                         help="continue the run in --run-dir from its newest checkpoint")
     parser.add_argument("--episode-seconds", type=float,
                         help="simulated seconds per episode (default: the preset's, else 7.5)")
+    parser.add_argument("--compile-cache", default=os.environ.get("MJX_DIGIT_COMPILE_CACHE", DEFAULT_COMPILE_CACHE),
+                        help="directory of JAX's persistent compilation cache (a second launch of the same "
+                             "configuration does not recompile); '' turns it off (default: "
+                             "$MJX_DIGIT_COMPILE_CACHE, else %(default)s)")
     parser.add_argument("--max-minutes", type=float,
                         help="wall-clock budget: stop (checkpointed, exported) after the iteration "
                              "that passes it")
@@ -254,6 +288,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.preset is None:
         args.preset = "smoke" if jax.default_backend() == "cpu" else "full"
+    enable_compilation_cache(args.compile_cache)
     from mjx_digit.env import make_task  # the only link to the robot
     from mjx_digit.export import export_policy
 
@@ -268,6 +303,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                             {key: extra_info[key] for key in ENV_TIMING_KEYS if key in extra_info})
     run_dir = os.path.abspath(args.run_dir or os.path.join(
         "runs", f"{args.task}-{args.preset}-seed{cfg.seed}"))
+    if args.resume and not os.path.exists(os.path.join(run_dir, "config.json")):
+        print(f"error: --resume: {run_dir} holds no run (no config.json); check the directory, or drop "
+              "--resume to start a new run", file=sys.stderr)
+        return 2
     run_info = {"task": args.task, "preset": args.preset,
                 "env": extra_info.get("config", {}), "model_sha256": extra_info["model_sha256"]}
     print(json.dumps({"run_dir": run_dir, "ars": dataclasses.asdict(cfg), "run": run_info,

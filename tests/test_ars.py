@@ -497,10 +497,14 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     fake_env.make_task = make_task
     monkeypatch.setitem(sys.modules, "mjx_digit.env", fake_env)
     run_dir = tmp_path / "run"
-    args = ["--task", "stair", "--preset", "smoke", "--run-dir", str(run_dir), "--seed", "4"]
+    args = ["--task", "stair", "--preset", "smoke", "--run-dir", str(run_dir), "--seed", "4",
+            "--compile-cache", str(tmp_path / "cache")]
+    missing = ["--task", "stair", "--preset", "smoke", "--run-dir", str(tmp_path / "typo"), "--resume"]
+    assert train.main(missing) == 2  # --resume of a directory that holds no run: stop, do not start over
+    assert f"{tmp_path / 'typo'} holds no run" in capsys.readouterr().err and not (tmp_path / "typo").exists()
     assert train.main(args) == 0
     out = capsys.readouterr().out
-    assert '"episodes_per_direction": 1' in out and "it 3/3" in out and calls == [("stair", "smoke")]
+    assert '"episodes_per_direction": 1' in out and "it 3/3" in out and calls == [("stair", "smoke")] * 2
     policy = load_policy(str(run_dir / "policy.npz"), expected_model_sha256="0" * 64)
     assert policy.task == "stair"
     saved = json.loads(policy.config)
@@ -516,6 +520,11 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     with pytest.raises(SystemExit) as exit_info:
         train.main(args + ["--top", "9"])  # more than the preset's 4 directions
     assert exit_info.value.code == 2
+    for corrupt in ('{"ars": {"seed": 4', '[1, 2]'):  # cut short by a full disk; not a configuration
+        (run_dir / "config.json").write_text(corrupt)
+        assert train.main(args + ["--resume"]) == 2
+        err = capsys.readouterr().err
+        assert f"{run_dir / 'config.json'}" in err and "Traceback" not in err
 
 
 def test_progress_bar_redraws_on_a_terminal_and_prints_lines_otherwise():
