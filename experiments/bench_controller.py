@@ -21,7 +21,7 @@ from mjx_digit.model import mjx as _mjx_module
 mjx = _mjx_module()
 
 from mjx_digit import env as envlib
-from mjx_digit import policy, rollout, terrain
+from mjx_digit import ground, policy, rollout, terrain
 from mjx_digit.config import EnvConfig
 from mjx_digit.model import indices, put_mjx
 
@@ -42,7 +42,7 @@ def bench(task: str, batch: int, seconds: float) -> dict:
     mx = put_mjx(env.mj_model())
     sim_steps = env.n_control * env.n_sub
     ters = terrain.sample(jax.random.PRNGKey(0), envlib.TASK_TERRAIN[task], batch, env.terrain_cfg)
-    mxb, axes = (mx, None) if env.ground == "flat" else terrain.batch_model(mx, ters, env.terrain_cfg)
+    mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
     keys = jax.random.split(jax.random.PRNGKey(1), batch)
 
     def bare(mxb, keys):

@@ -24,7 +24,7 @@ import numpy as np
 
 from mjx_digit import env as envlib
 from mjx_digit import evaluation
-from mjx_digit import export, policy, terrain
+from mjx_digit import export, ground, policy, terrain
 from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import put_mjx
 
@@ -51,7 +51,7 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
     mx = put_mjx(env.mj_model())
     k_ter, k_ep = jax.random.split(jax.random.PRNGKey(seed))
     ters = terrain.sample(k_ter, envlib.TASK_TERRAIN[task], episodes, env.terrain_cfg)
-    mxb, axes = (mx, None) if env.ground == "flat" else terrain.batch_model(mx, ters, env.terrain_cfg)
+    mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
 
     def one(m, key, ter):
         return envlib.episode(env, m, M, mean, std, offset, key, ter)

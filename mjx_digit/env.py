@@ -26,9 +26,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import ars, disturbance, export, gait, metrics, policy, rollout, state, terrain
+from mjx_digit import ars, disturbance, export, gait, ground, metrics, policy, rollout, state, terrain
 from mjx_digit.config import PRESETS, ControlConfig, EnvConfig, EvalConfig, StandConfig, TerrainConfig, control_config
-from mjx_digit.model import indices, load_mj_model, model_sha256, put_mjx
+from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_mjx
 
 TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
 CONTROLLERS = ("walk", "stand")
@@ -61,8 +61,9 @@ class Env:
     env: EnvConfig = EnvConfig()
     terrain_cfg: TerrainConfig = TerrainConfig()
     controller: str = "walk"  # "walk": the gait controller under the linear policy; "stand": the joint PD hold
-    # "flat" (a plane) or "hfield"; "" takes the task's: the command task trains on flat ground, a plane,
-    # which collides cheaper than a heightfield
+    # model.GROUNDS (ground.py): "flat" (a plane), "hfield" or "boxes"; "" takes the task's: the command
+    # task trains on a plane, the terrain tasks on the box ground (exact, sharp risers, and the cheapest
+    # ground that carries slopes and stairs; BENCHMARKS.md)
     ground: str = ""
     eval_cfg: EvalConfig = EvalConfig()
 
@@ -73,7 +74,9 @@ class Env:
         if self.ctrl is None:
             object.__setattr__(self, "ctrl", control_config(self.task))
         if not self.ground:
-            object.__setattr__(self, "ground", "flat" if self.task == "command" else "hfield")
+            object.__setattr__(self, "ground", "flat" if self.task == "command" else "boxes")
+        if self.ground not in GROUNDS:
+            raise ValueError(f"unknown ground {self.ground!r}; expected one of {', '.join(GROUNDS)}")
 
     @property
     def n_control(self) -> int:
@@ -170,6 +173,8 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     constant rate of change where commands are not drawn (default 0); pushes: (K, 4) (disturbance.py)."""
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
+    if env.ground == "boxes":
+        mx = ground.window_model(mx, ter, jnp.asarray(ground.start_foot_x()), env.terrain_cfg)
     d = rollout.mjx_init(mx, ix, initial_qpos(env, k_noise))
     meas = state.measurement_from_mjx(ix, d)
     robot = state.from_measurement(meas, jnp)
@@ -205,6 +210,8 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     ix = indices()
     jc = joint_command(env, s, action)
     t0 = s.t * env.ctrl.control_dt
+    if env.ground == "boxes":  # the boxes under the feet for this step's simulation (ground.py)
+        mx = ground.window_model(mx, s.terrain, ground.feet_x(mx, s.data), env.terrain_cfg)
     d, work_abs, work_pos, pose = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub, s.pushes, t0, s.robot.rpy[2],
                                                        env.timestep)
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
@@ -316,10 +323,7 @@ def make_rollout_fn(env: Env, offset):
         ters = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), ters)
         keys = jax.random.split(k_ep, half)
         keys = jnp.concatenate([keys, keys])
-        if env.ground == "hfield":
-            mx_b, axes = terrain.batch_model(mx, ters, env.terrain_cfg)
-        else:
-            mx_b, axes = mx, None
+        mx_b, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
         run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, member_offset, k, t), in_axes=(axes, 0, 0, 0))
         st = run(mx_b, M_batch, keys, ters)
         return ars.RolloutResult(
@@ -352,9 +356,9 @@ def export_fields(env: Env, offset) -> dict:
     return export.controller_fields(env.ctrl, offset)
 
 
-def make_task(task: str, preset: str = "full", episode_seconds: float | None = None):
+def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = ""):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
-    episode_seconds: None takes the preset's, else EnvConfig's."""
+    episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's."""
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
@@ -364,7 +368,9 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
     if not episode_seconds > 0:
         raise ValueError(f"episode_seconds must be > 0, got {episode_seconds}")
     env_cfg = dataclasses.replace(env_cfg, episode_seconds=episode_seconds)
-    env = Env(task, env=env_cfg)
+    env = Env(task, env=env_cfg, ground=ground)
+    if env.ground == "flat" and task != "command":
+        raise ValueError(f"the {task} task's terrains need a ground that carries them (hfield or boxes), not a plane")
     M0 = policy.hand_tuned(task, env.ctrl)
     mean0 = obs_mean_prior(task, env_cfg)
     offset = policy.action_offset(task, env.ctrl, env_cfg.terrain_speed)  # ars.init's bias M0 @ mean0 comes on top

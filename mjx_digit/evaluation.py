@@ -14,6 +14,7 @@ both backends, so a sweep compares scenarios on common initial states.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import multiprocessing
 from typing import NamedTuple, Sequence
@@ -22,9 +23,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import disturbance, env as envlib, export, metrics, policy, rollout, terrain
+from mjx_digit import disturbance, env as envlib, export, ground, metrics, policy, rollout, terrain
 from mjx_digit.config import EnvConfig, EvalConfig, TerrainConfig, control_config
-from mjx_digit.model import load_mj_model, model_sha256, put_mjx, total_mass
+from mjx_digit.model import GROUNDS, load_mj_model, model_sha256, put_mjx, total_mass
 
 BACKENDS = ("mjx", "mujoco")
 POLICIES = ("stand",) + tuple(f"hand-tuned-{t}" for t in policy.TASKS)
@@ -62,6 +63,7 @@ class Policy(NamedTuple):
     controller: str  # "walk" or "stand"
     ctrl: object  # config.ControlConfig
     walker: rollout.Walker
+    ground: str  # the ground it was trained on (model.GROUNDS; the task's default where unrecorded)
 
 
 def checked_policy(path: str):
@@ -77,14 +79,24 @@ def load_policy(name: str) -> Policy:
     """`stand`, `hand-tuned-slope|stair|command` or the path of an exported `.npz` (checked_policy)."""
     if name.endswith(".npz"):
         pol, cfg = checked_policy(name)
-        return Policy(name, pol.task, "walk", cfg, rollout.Walker(pol.M, pol.obs_mean, pol.obs_std, pol.action_offset))
+        return Policy(name, pol.task, "walk", cfg, rollout.Walker(pol.M, pol.obs_mean, pol.obs_std, pol.action_offset),
+                      _trained_ground(pol))
     if name not in POLICIES:
         raise EvaluationError(f"unknown policy {name!r}: expected one of {', '.join(POLICIES)} or a .npz file")
     task = "slope" if name == "stand" else name.removeprefix("hand-tuned-")
     cfg = control_config(task)
     walker = rollout.Walker(policy.hand_tuned(task, cfg), np.zeros(policy.OBS_DIM, np.float32),
                             np.ones(policy.OBS_DIM, np.float32), policy.action_offset(task, cfg, EnvConfig().terrain_speed))
-    return Policy(name, task, "stand" if name == "stand" else "walk", cfg, walker)
+    return Policy(name, task, "stand" if name == "stand" else "walk", cfg, walker, envlib.Env(task).ground)
+
+
+def _trained_ground(pol) -> str:
+    """The ground an exported policy's training ran on (its config.json: run.env.ground)."""
+    try:
+        recorded = json.loads(pol.config)["run"]["env"]["ground"]
+    except (ValueError, TypeError, KeyError):
+        recorded = None
+    return recorded if recorded in GROUNDS else envlib.Env(pol.task).ground
 
 
 def default_speed(task: str) -> float:
@@ -118,11 +130,25 @@ class Result(NamedTuple):
     summaries: list
     logs: object
     wall_s: float
+    ground: str  # the ground it ran on (model.GROUNDS)
 
 
-def _ground(scenarios) -> str:
-    """The plane where every scenario is flat ground (cheaper to collide), else the heightfield."""
-    return "flat" if all(sc.terrain.strip() in ("flat", "train:command") for sc in scenarios) else "hfield"
+def _ground(pol: Policy, ters: terrain.Terrain, requested: str | None = None) -> str:
+    """The ground of a run over the members' terrains `ters`: the plane where all are flat; else the box
+    ground if the policy was trained on it and it carries every terrain (ground.representable), else the
+    heightfield. `requested` (model.GROUNDS) overrides, if it carries the terrains."""
+    singles = [terrain.Terrain(f, p) for f, p in zip(np.asarray(ters.family), np.asarray(ters.params))]
+    flat = all(int(t.family) == terrain.FLAT for t in singles)
+    if requested is not None:
+        if requested not in GROUNDS:
+            raise EvaluationError(f"unknown ground {requested!r}; expected one of {', '.join(GROUNDS)}")
+        if requested == "flat" and not flat or requested == "boxes" and not all(map(ground.representable, singles)):
+            raise EvaluationError(f"ground {requested!r} cannot carry every terrain of this run (the box ground: "
+                                  f"no sinusoid, pieces >= {2 * ground.WINDOW_REACH} m; the plane: flat only)")
+        return requested
+    if flat:
+        return "flat"
+    return "boxes" if pol.ground == "boxes" and all(map(ground.representable, singles)) else "hfield"
 
 
 def _start_qpos(env: envlib.Env, keys) -> np.ndarray:
@@ -131,9 +157,9 @@ def _start_qpos(env: envlib.Env, keys) -> np.ndarray:
     return np.asarray(jax.vmap(lambda k: envlib.initial_qpos(env, jax.random.split(k, 3)[0]))(keys), np.float64)
 
 
-def _with_terrain(m, ground: str, ter: terrain.Terrain, tcfg: TerrainConfig):
+def _with_terrain(m, gnd: str, ter: terrain.Terrain, tcfg: TerrainConfig):
     """The native model `m` carrying terrain `ter` (written into its heightfield; the plane needs nothing)."""
-    if ground == "hfield":
+    if gnd == "hfield":
         terrain.set_native_hfield(m, ter, tcfg)
     return m
 
@@ -156,11 +182,11 @@ def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: Terra
 
 def _native_job(job):
     """One native episode (top level so that a process pool can run it)."""
-    name, seconds, ground, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, pushes, log = job
+    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, pushes, log = job
     pol = load_policy(name)
-    env = eval_env(pol, seconds, ground, noise, fall_height, eval_cfg)
+    env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
-    m = _with_terrain(_native_model(ground, env.terrain_cfg), ground, ter, env.terrain_cfg)
+    m = _with_terrain(_native_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
     acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log)
     if logs is not None:
         logs = envlib.StepLog(*(np.stack(x) for x in zip(*logs)))
@@ -181,26 +207,26 @@ class NativeEpisode(NamedTuple):
 
 
 def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, noise: float = 0.02,
-                 fall_height: float | None = None, e: int = 0) -> NativeEpisode:
+                 fall_height: float | None = None, e: int = 0, ground_name: str | None = None) -> NativeEpisode:
     """Episode e of scenario `sc` exactly as `run(..., backend="mujoco")` plays it (for rendering); the
     model is a fresh MjModel of its own."""
     sc.check()
     pol = load_policy(policy_name)
-    ground = _ground([sc])
-    env = eval_env(pol, seconds, ground, noise, fall_height)
-    keys, ters, command, rate, pushes = _member_inputs(pol, [sc], e + 1, seed, env.terrain_cfg)
+    keys, ters, command, rate, pushes = _member_inputs(pol, [sc], e + 1, seed, TerrainConfig())
+    gnd = _ground(pol, terrain.Terrain(ters.family[e:e + 1], ters.params[e:e + 1]), ground_name)
+    env = eval_env(pol, seconds, gnd, noise, fall_height)
     ter = terrain.Terrain(np.int32(ters.family[e]), np.asarray(ters.params[e], np.float32))
-    m = _with_terrain(load_mj_model(ground, env.terrain_cfg), ground, ter, env.terrain_cfg)
+    m = _with_terrain(load_mj_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
     return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e])
 
 
 _MODELS: dict = {}
 
 
-def _native_model(ground: str, tcfg: TerrainConfig):
-    if (ground, tcfg) not in _MODELS:
-        _MODELS[(ground, tcfg)] = load_mj_model(ground, tcfg)
-    return _MODELS[(ground, tcfg)]
+def _native_model(gnd: str, tcfg: TerrainConfig):
+    if (gnd, tcfg) not in _MODELS:
+        _MODELS[(gnd, tcfg)] = load_mj_model(gnd, tcfg)
+    return _MODELS[(gnd, tcfg)]
 
 
 def _pad_log(lg, n):
@@ -215,9 +241,10 @@ def _pad_log(lg, n):
 
 def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds: float, backend: str = "mjx",
         seed: int = 0, noise: float = 0.02, fall_height: float | None = None, log: bool = False, workers: int = 1,
-        max_batch: int = 4096, min_batch: int = 16, eval_cfg: EvalConfig = EvalConfig()) -> Result:
+        max_batch: int = 4096, min_batch: int = 16, eval_cfg: EvalConfig = EvalConfig(), ground_name: str | None = None) -> Result:
     """Play `episodes` episodes of `seconds` of each scenario with the policy; see the module docstring.
-    MJX plays chunks of a power of two members between min_batch and max_batch (one compile per size)."""
+    MJX plays chunks of a power of two members between min_batch and max_batch (one compile per size).
+    ground_name: model.GROUNDS, None chooses (`_ground`: the policy's training ground where it can)."""
     import time
 
     if backend not in BACKENDS:
@@ -231,17 +258,17 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
         sc.check()
     pol = load_policy(policy_name)
     t0 = time.perf_counter()
-    ground = _ground(scenarios)
-    env = eval_env(pol, seconds, ground, noise, fall_height, eval_cfg)
-    tcfg = env.terrain_cfg
+    tcfg = TerrainConfig()
     keys, ters, command, rate, pushes = _member_inputs(pol, scenarios, episodes, seed, tcfg)
+    gnd = _ground(pol, ters, ground_name)
+    env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     n = len(command)
-    m = _native_model(ground, tcfg)
+    m = _native_model(gnd, tcfg)
     if backend == "mjx":
         accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch, min_batch)
     else:
         qpos0 = _start_qpos(env, keys)
-        jobs = [(policy_name, seconds, ground, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
+        jobs = [(policy_name, seconds, gnd, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
                  command[i], rate[i], pushes[i], log) for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:
@@ -256,7 +283,7 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     summaries = [metrics.summary({k: v[s] for k, v in eps.items()}) for s in range(S)]
     if logs is not None:
         logs = envlib.StepLog(*(np.asarray(x).reshape((S, E) + np.asarray(x).shape[1:]) for x in logs))
-    return Result(scenarios, eps, summaries, logs, time.perf_counter() - t0)
+    return Result(scenarios, eps, summaries, logs, time.perf_counter() - t0, gnd)
 
 
 _COMPILED: dict = {}
@@ -272,7 +299,7 @@ def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max
     fn_key = (env, chunk, log, pushes.shape[1])
     if fn_key not in _COMPILED:
         def batch(mx, M, mean, std, offset, keys, ters, command, rate, pushes):
-            mxb, axes = (mx, None) if env.ground == "flat" else terrain.batch_model(mx, ters, env.terrain_cfg)
+            mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
             one = lambda m, k, t, c, r, p: envlib.episode(env, m, M, mean, std, offset, k, t, c, r, p, log=log)
             return jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0))(mxb, keys, ters, command, rate, pushes)
 

@@ -17,7 +17,7 @@ import numpy as np
 from mjx_digit.config import ACTUATED, LEG_JOINTS, SIDE_SIGN, SIDES  # noqa: F401 (re-exported)
 from mjx_digit.export import ASSET_DIR, MODEL_XML, model_sha256  # noqa: F401 (re-exported, mujoco-free)
 
-GROUNDS = ("flat", "hfield")
+GROUNDS = ("flat", "hfield", "boxes")  # see ground.py
 
 
 def _hfield_xml(cfg) -> str:
@@ -42,16 +42,49 @@ def _hfield_xml(cfg) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _boxes_xml() -> str:
+    """The model XML with the plane `floor` replaced by two boxes per foot (ground.BOX_GEOMS), each in an
+    explicit contact pair with its foot only (the pairs' contact parameters are the plane's: defaults).
+    The boxes start as the flat landing under the stand pose; ground.window moves them."""
+    from mjx_digit import ground
+
+    root = ET.fromstring(MODEL_XML.read_text())
+    world = root.find("worldbody")
+    floor = world.find("geom[@name='floor']")
+    contact = root.find("contact")
+    for pair in contact.findall("pair"):
+        if pair.get("geom2") == "floor" or pair.get("geom1") == "floor":
+            contact.remove(pair)
+    at = list(world).index(floor)
+    world.remove(floor)
+    for side, names in zip(SIDES, ground.BOX_GEOMS):
+        for k, name in enumerate(names):
+            box = ET.Element("geom", name=name, type="box", size=f"1 1 {ground.BOX_DEPTH / 2}",
+                             pos=f"0 0 {-ground.BOX_DEPTH / 2 if k == 0 else ground.PARK_Z}")
+            if floor.get("material"):
+                box.set("material", floor.get("material"))
+            world.insert(at, box)
+            ET.SubElement(contact, "pair", geom1=f"{side}_foot", geom2=name)
+    return ET.tostring(root, encoding="unicode")
+
+
 def load_mj_model(ground: str = "flat", terrain_cfg=None) -> mujoco.MjModel:
     """The robot as a native `mujoco.MjModel`.
 
-    ground: "flat" (a plane) or "hfield" (a heightfield laid out by `terrain_cfg`, a
-    `config.TerrainConfig`, whose data terrain.py fills per batch member).
+    ground: "flat" (a plane), "hfield" (a heightfield laid out by `terrain_cfg`, a
+    `config.TerrainConfig`, whose data terrain.py fills per batch member) or "boxes" (two boxes per foot
+    that ground.window places under the feet at every control step).
     """
     if ground not in GROUNDS:
         raise ValueError(f"unknown ground {ground!r}; expected one of {', '.join(GROUNDS)}")
     if ground == "flat":
         return mujoco.MjModel.from_xml_path(str(MODEL_XML))
+    if ground == "boxes":
+        from mjx_digit import ground as ground_lib
+
+        m = mujoco.MjModel.from_xml_string(_boxes_xml())
+        ground_lib.free_frames(m)
+        return m
     if terrain_cfg is None:
         from mjx_digit.config import TerrainConfig
 
@@ -145,5 +178,7 @@ def _indices(m: mujoco.MjModel) -> Indices:
 
 @functools.cache
 def indices() -> Indices:
-    """The index tables, computed once (they are the same for every ground variant)."""
+    """The index tables, computed once from the flat model. Joint, dof, actuator, body, site and sensor
+    addresses are the same in every ground variant; geom ids are not (`foot_geom`, `floor_geom` are the
+    flat model's; ground.py looks geoms up by name in the model it is given)."""
     return _indices(load_mj_model("flat"))

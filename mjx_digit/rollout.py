@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Callable, NamedTuple
 import mujoco
 import numpy as np
 
-from mjx_digit import disturbance, gait, metrics, policy, state, terrain
+from mjx_digit import disturbance, gait, ground, metrics, policy, state, terrain
 from mjx_digit.config import ControlConfig, DeployConfig, StandConfig
 from mjx_digit.model import Indices, indices
 
@@ -128,6 +128,9 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None
     ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
 
+    boxes = env.ground == "boxes"  # the window of boxes under the feet moves every control step (ground.py)
+    if boxes:
+        ground.set_native_window(m, ter, ground.start_foot_x(), env.terrain_cfg)
     d = mujoco.MjData(m)
     d.qpos[:] = qpos0
     mujoco.mj_forward(m, d)
@@ -142,6 +145,8 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         a = ctl.action
         work_abs = work_pos = 0.0
         force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np) if log else None
+        if boxes:
+            ground.set_native_window(m, ter, ground.feet_x(m, d, np), env.terrain_cfg)
         for i in range(n_sub):
             meas = state.measurement_from_mujoco(ix, d)
             u = ctl.torques(meas)

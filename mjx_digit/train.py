@@ -259,6 +259,9 @@ def _parser() -> argparse.ArgumentParser:
                         help="continue the run in --run-dir from its newest checkpoint")
     parser.add_argument("--episode-seconds", type=float,
                         help="simulated seconds per episode (default: the preset's, else 7.5)")
+    parser.add_argument("--ground", choices=("flat", "hfield", "boxes"),
+                        help="the ground the terrains are made of (default: the task's: command a plane, "
+                             "slope and stair the box ground; see mjx_digit/ground.py)")
     parser.add_argument("--compile-cache", default=os.environ.get("MJX_DIGIT_COMPILE_CACHE", DEFAULT_COMPILE_CACHE),
                         help="directory of JAX's persistent compilation cache (a second launch of the same "
                              "configuration does not recompile); '' turns it off (default: "
@@ -293,7 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mjx_digit.export import export_policy
 
     try:
-        rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds)
+        rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds,
+                                                     **({"ground": args.ground} if args.ground else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     missing = [key for key in EXPORT_KEYS if key not in extra_info]

@@ -192,7 +192,7 @@ def test_terrain_tasks_keep_a_constant_small_forward_command(command_runs):
 
 
 P = 4
-EPISODE_ENV = E.Env("slope", env=EnvConfig(episode_seconds=0.5))
+EPISODE_ENV = E.Env("slope", env=EnvConfig(episode_seconds=0.5), ground="hfield")  # the box ground: test_ground.py
 
 
 @pytest.fixture(scope="module")
