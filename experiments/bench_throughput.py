@@ -10,8 +10,9 @@ Stages (in this order; --stages picks):
 - `ars`: one ARS iteration of the training preset, timed over --iterations calls after its compilation,
   for each RUN of --ars (TASK:GROUND:DIRECTIONS:EPISODES, default: the new slope and stair
   configurations on the box ground and the old slope configuration on the heightfield, the baseline);
-  simulated robot-seconds per second = rollouts x episode seconds / iteration seconds. Beside each, bare
-  mjx.step of the same ground and batch (`env_over_bare`: the whole training env's steps/s over bare).
+  simulated robot-seconds per second = rollouts x episode seconds / iteration seconds; the runs compile
+  side by side (threads). With --with-bare, bare mjx.step of the same ground and batch beside each
+  (`env_over_bare`: the whole training env's steps/s over bare; else compare with the `bare` stage).
 - `bare`: bare mjx.step (stand pose, zero torque: the physics alone) of each ground of --grounds at each
   batch of --batches, every member on its own terrain of the training set (boxes: each member's window
   laid once at the start; hfield: each member's data), steps/s. The compilations run side by side
@@ -111,16 +112,28 @@ def stage_bare(a, out):
                     "compile_threads": a.compile_threads})
 
 
+def _ars_run(spec: str):
+    task, gnd, k, e = spec.split(":")
+    k, e = int(k), int(e)
+    rollout_fn, M0, mask, info = envlib.make_task(task, "full", None, ground=gnd)
+    cfg = dataclasses.replace(ARSConfig(**PRESETS["full"]), directions=k, top=min(k, max(1, k // 2)),
+                              episodes_per_direction=e, episode_seconds=info["episode_seconds"],
+                              step_seconds=info["step_seconds"])
+    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(0), normalizer_prior=info["normalizer_prior"])
+    return task, gnd, cfg, ars.make_iteration(cfg, rollout_fn), state
+
+
 def stage_ars(a, out):
-    for spec in a.ars:
-        task, gnd, k, e = spec.split(":")
-        k, e = int(k), int(e)
-        rollout_fn, M0, mask, info = envlib.make_task(task, "full", None, ground=gnd)
-        cfg = dataclasses.replace(ARSConfig(**PRESETS["full"]), directions=k, top=min(k, max(1, k // 2)),
-                                  episodes_per_direction=e, episode_seconds=info["episode_seconds"],
-                                  step_seconds=info["step_seconds"])
-        state = ars.init(cfg, M0, mask, jax.random.PRNGKey(0), normalizer_prior=info["normalizer_prior"])
-        fn = ars.make_iteration(cfg, rollout_fn)
+    runs = [_ars_run(spec) for spec in a.ars]
+
+    def compile_one(i):
+        t0 = time.perf_counter()
+        c = runs[i][3].lower(runs[i][4]).compile()
+        return c, time.perf_counter() - t0
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(runs), a.compile_threads)) as pool:
+        compiled = list(pool.map(compile_one, range(len(runs))))
+    for (task, gnd, cfg, _, state), (fn, compile_s) in zip(runs, compiled):
         t0 = time.perf_counter()
         state, metrics = fn(state)
         jax.block_until_ready(metrics)
@@ -134,15 +147,17 @@ def stage_ars(a, out):
         it_s = float(np.median(times))
         env = envlib.Env(task, ground=gnd)
         sim_steps = int(round(cfg.episode_seconds / env.ctrl.control_dt)) * env.n_sub
-        record = {"stage": "ars", "task": task, "ground": gnd, "directions": k, "episodes_per_direction": e,
-                  "rollouts": cfg.rollouts, "episode_seconds": cfg.episode_seconds, "iteration_s": round(it_s, 3),
-                  "first_iteration_s": round(first, 1), "robot_s_per_s": round(cfg.rollouts * cfg.episode_seconds / it_s),
+        record = {"stage": "ars", "task": task, "ground": gnd, "directions": cfg.directions,
+                  "episodes_per_direction": cfg.episodes_per_direction, "rollouts": cfg.rollouts,
+                  "episode_seconds": cfg.episode_seconds, "iteration_s": round(it_s, 3),
+                  "first_iteration_s": round(first, 2), "compile_s": round(compile_s, 1),
+                  "compiled_side_by_side": len(runs),
+                  "robot_s_per_s": round(cfg.rollouts * cfg.episode_seconds / it_s),
                   "env_steps_per_s": round(cfg.rollouts * sim_steps / it_s),
                   "survival_rate": float(metrics["survival_rate"])}
         if a.with_bare:
             fn_b, args = _bare_fn(gnd, cfg.rollouts, a.bare_steps, task)
-            c = fn_b.lower(*args).compile()
-            t = _time_compiled(c, args, a.repeats)
+            t = _time_compiled(fn_b.lower(*args).compile(), args, a.repeats)
             bare = cfg.rollouts * a.bare_steps / t
             record.update(bare_steps_per_s=round(bare), env_over_bare=round(record["env_steps_per_s"] / bare, 3))
         _emit(out, record)
@@ -172,7 +187,7 @@ def main(argv=None) -> int:
     p.add_argument("--compile-threads", type=int, default=6)
     p.add_argument("--ars", nargs="+", default=list(DEFAULT_ARS), help="TASK:GROUND:DIRECTIONS:EPISODES runs")
     p.add_argument("--iterations", type=int, default=2, help="timed ARS iterations after the first")
-    p.add_argument("--with-bare", action=argparse.BooleanOptionalAction, default=True,
+    p.add_argument("--with-bare", action=argparse.BooleanOptionalAction, default=False,
                    help="time bare mjx.step at each ARS run's ground and batch too")
     p.add_argument("--native-processes", type=int, default=0)
     p.add_argument("--native-episodes", type=int, default=2)
