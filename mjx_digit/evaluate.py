@@ -26,6 +26,7 @@ import jax
 
 from mjx_digit import disturbance, evaluation, export, terrain
 from mjx_digit.evaluation import BACKENDS, POLICIES, checked_policy, load_policy  # noqa: F401 (the CLI's API)
+from mjx_digit.model import GROUNDS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -53,6 +54,9 @@ def add_episode_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lateral", type=_finite, default=0.0, help="commanded lateral speed v_y^d (m/s)")
     p.add_argument("--heading-deg", type=_finite, default=0.0, help="commanded heading phi^d (deg)")
     p.add_argument("--yaw-rate-deg", type=_finite, default=0.0, help="the commanded heading turns at this rate (deg/s)")
+    p.add_argument("--ground", choices=GROUNDS, default=None,
+                   help="what the terrain is made of (default: the ground the policy was trained on where it "
+                        "carries the terrain, else the heightfield; flat ground: the plane)")
     p.add_argument("--push", action="append", default=[], type=_push, metavar="N,SECONDS,DIRECTION_DEG[,AT_S]",
                    help="a push on the torso (repeatable), e.g. 120,0.1,90,4: 120 N for 0.1 s to the left at 4 s")
 
@@ -113,7 +117,7 @@ def run_episodes(args, log: bool = False) -> evaluation.Result:
     """The command line's evaluation (evaluation.run of its one scenario)."""
     return evaluation.run(args.policy, [scenario(args)], args.episodes, args.seconds, args.backend, seed=args.seed,
                           noise=args.noise, fall_height=args.fall_height, log=log,
-                          workers=getattr(args, "workers", 1))
+                          workers=getattr(args, "workers", 1), ground_name=getattr(args, "ground", None))
 
 
 def main(argv=None) -> int:
@@ -127,7 +131,7 @@ def main(argv=None) -> int:
     out = {"policy": args.policy, "terrain": args.terrain, "backend": args.backend, "episodes": args.episodes,
            "seconds": args.seconds, "seed": args.seed, "speed": args.speed, "lateral": args.lateral,
            "heading_deg": args.heading_deg, "yaw_rate_deg": args.yaw_rate_deg, "push": args.push,
-           "wall_s": round(time.time() - t0, 2), "summary": result.summaries[0]}
+           "ground": result.ground, "wall_s": round(time.time() - t0, 2), "summary": result.summaries[0]}
     if args.json:
         print(json.dumps(out, allow_nan=False))
     else:

@@ -7,7 +7,9 @@ policy, terrain, seed, noise and command options (see `python -m mjx_digit.evalu
 policy and terrain specs). A camera tracks the robot from the front-right side. `--out` ending in .mp4
 writes H.264 (needs the `video` extra: pip install -e '.[video]'); ending in .gif writes a GIF with
 Pillow (GIF frame times are multiples of 10 ms, so 30 fps plays at about 33 fps). `--snapshot PATH.png`
-writes the episode's last frame; alone it renders only that frame.
+writes the episode's last frame; alone it renders only that frame. On the box ground (`--ground boxes`,
+a policy trained on it) the video shows the four boxes under the feet, the terrain's surface there, not
+the whole terrain; `--ground hfield` draws it all.
 
 OpenGL: with MUJOCO_GL unset this module selects OSMesa (software, any machine without a screen; needs
 libOSMesa: apt-get install -y libosmesa6); set MUJOCO_GL=egl on a GPU machine. MUJOCO_GL is read when
@@ -145,7 +147,8 @@ def render_episode(args) -> dict:
     ix = indices()
     # the episode evaluate's native backend plays (a bad .npz or spec fails here, before any rendering);
     # its heightfield is set before the renderer exists, whose GL context uploads it once
-    ep = evaluation.native_setup(args.policy, evaluate.scenario(args), args.seconds, args.seed, args.noise)
+    ep = evaluation.native_setup(args.policy, evaluate.scenario(args), args.seconds, args.seed, args.noise,
+                                 ground_name=args.ground)
     m, cfg = ep.m, ep.env.ctrl
     n_control = ep.env.n_control
     renderer = _gl_renderer(m, args.width, args.height)
