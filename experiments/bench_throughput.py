@@ -13,9 +13,10 @@ Stages (in this order; --stages picks):
   simulated robot-seconds per second = rollouts x episode seconds / iteration seconds; the runs compile
   side by side (threads). With --with-bare, bare mjx.step of the same ground and batch beside each
   (`env_over_bare`: the whole training env's steps/s over bare; else compare with the `bare` stage).
-- `bare`: bare mjx.step (stand pose, zero torque: the physics alone) of each ground of --grounds at each
-  batch of --batches, every member on its own terrain of the training set (boxes: each member's window
-  laid once at the start; hfield: each member's data), steps/s. The compilations run side by side
+- `bare`: bare mjx.step of each ground of --grounds at each batch of --batches, the joints held at the
+  stand pose by a joint PD (a few multiply-adds: without it the robot folds up within a second and the
+  step then costs what its heap of links costs), every member on its own terrain of the training set
+  (boxes: each member's window laid once at the start; hfield: each member's data), steps/s. The compilations run side by side
   (threads), the timings one after another.
 """
 
@@ -40,8 +41,8 @@ from mjx_digit.model import mjx as _mjx_module
 
 mjx = _mjx_module()
 
-from mjx_digit import ars, env as envlib, ground, model, rollout, terrain  # noqa: E402
-from mjx_digit.config import PRESETS, ARSConfig, TerrainConfig  # noqa: E402
+from mjx_digit import ars, env as envlib, gait, ground, model, rollout, terrain  # noqa: E402
+from mjx_digit.config import PRESETS, ARSConfig, StandConfig, TerrainConfig  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DEFAULT_ARS = ("slope:boxes:256:8", "stair:boxes:256:8", "slope:hfield:64:8")
@@ -65,6 +66,9 @@ def _bare_fn(gnd: str, batch: int, steps: int, task: str):
     mx = model.put_mjx(model.load_mj_model(gnd, cfg))
     ters = terrain.sample(jax.random.PRNGKey(0), TASK_SET[task], batch, cfg)
     q0 = jnp.asarray(ix.stand_qpos, jnp.float32)
+    hold = gait.stand_command(ix, StandConfig())
+    kp, kd, target = (jnp.asarray(x) for x in (hold.kp, hold.kd, hold.q_target))
+    limit = jnp.asarray(ix.ctrl_limit)
 
     def run(mx, ters):
         mxb, axes = ground.batch(mx, ters, gnd, cfg)
@@ -72,17 +76,23 @@ def _bare_fn(gnd: str, batch: int, steps: int, task: str):
         def one(m, t):
             if gnd == "boxes":
                 m = ground.window_model(m, t, jnp.asarray(ground.start_foot_x()), cfg)
-            d = rollout.mjx_init(m, ix, q0)
-            d = jax.lax.scan(lambda d, _: (mjx.step(m, d), None), d, None, length=steps)[0]
+
+            def physics(d, _):  # the joints held at the stand pose, so the feet stay on the ground
+                u = jnp.clip(kp * (target - d.qpos[ix.act_qpos]) - kd * d.qvel[ix.act_qvel], -limit, limit)
+                return mjx.step(m, d.replace(ctrl=jnp.zeros(ix.nu).at[ix.actuator].set(u))), None
+
+            d = jax.lax.scan(physics, rollout.mjx_init(m, ix, q0), None, length=steps)[0]
             return d.qpos[2]
 
-        return jax.vmap(one, in_axes=(axes, 0))(mxb, ters)
+        return jax.vmap(one, in_axes=(axes, 0))(mxb, ters)  # the pelvis height at the end (standing: ~1 m)
 
     return jax.jit(run), (mx, ters)
 
 
 def _time_compiled(compiled, args, repeats: int) -> float:
-    jax.block_until_ready(compiled(*args))  # warm (first run of the executable)
+    z = jax.block_until_ready(compiled(*args))  # warm (first run of the executable)
+    if not bool(jnp.all(jnp.isfinite(z))):
+        raise RuntimeError("bare rollout went non-finite")
     t0 = time.perf_counter()
     for _ in range(repeats):
         jax.block_until_ready(compiled(*args))
