@@ -198,6 +198,27 @@ class EnvConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class RandomizationConfig:
+    """Dynamics randomisation of training episodes (randomize.py): every rollout its own draw, inside the
+    compiled iteration. Off by default until training with it is measured to do no worse (issue 15)."""
+
+    enabled: bool = False
+    mass_scale: tuple = (0.85, 1.15)  # every body's mass and inertia times U(lo, hi), each body its own
+    com_offset: float = 0.01  # m, every body's centre of mass moved by U(-c, c) along each axis
+    friction: tuple = (0.5, 1.2)  # foot-ground sliding friction coefficient U(lo, hi) (the model: 1.0)
+    motor_strength: tuple = (0.85, 1.15)  # each leg motor's torque (and limit) times U(lo, hi)
+    damping_scale: tuple = (0.8, 1.25)  # every joint's damping times U(lo, hi)
+    max_delay_steps: int = 2  # the joint command reaches the motors 0..n simulation steps late (4 ms each)
+    # std of Gaussian noise on each of the 12 observations, as a fraction of its typical spread while
+    # walking (env.OBS_SCALE_PRIOR)
+    obs_noise: float = 0.1
+    push_probability: float = 0.5  # share of episodes with one push on the torso
+    push_force: tuple = (0.0, 150.0)  # N, U(lo, hi), for push_seconds, in a direction U(0, 360) deg
+    push_seconds: float = 0.1
+    push_window: tuple = (1.0, 6.5)  # s, when in the episode it starts, U(lo, hi)
+
+
+@dataclasses.dataclass(frozen=True)
 class EvalConfig:
     """Section V's evaluation: the paper's torso bands (Section V-A, "Performance Analysis": roll within
     +-1.5 deg, pitch +-4 deg, yaw +-5 deg of the commanded heading, pelvis height within +-0.02 m of the

@@ -26,8 +26,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import ars, disturbance, export, gait, ground, metrics, policy, rollout, state, terrain
-from mjx_digit.config import PRESETS, ControlConfig, EnvConfig, EvalConfig, StandConfig, TerrainConfig, control_config
+from mjx_digit import ars, disturbance, export, gait, ground, metrics, policy, randomize, rollout, state, terrain
+from mjx_digit.config import (PRESETS, ControlConfig, EnvConfig, EvalConfig, RandomizationConfig, StandConfig, TerrainConfig,
+                              control_config)
 from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_mjx
 
 TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
@@ -52,6 +53,8 @@ class EnvState(NamedTuple):
     work: object  # (2,) the leg motors' work during the last step, absolute and positive-only (J)
     meas: state.Measurement  # what the controller measured at the last observation (state.measurement_from_mjx)
     pose: state.Measurement  # the measurement its pose came from, ControlConfig.pose_lag earlier
+    dyn: randomize.Dynamics  # this episode's dynamics (nominal unless randomised; the model part is applied by episode)
+    jc_prev: gait.JointCommand  # the last step's joint command (what a delayed command still applies)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,6 +69,7 @@ class Env:
     # ground that carries slopes and stairs; BENCHMARKS.md)
     ground: str = ""
     eval_cfg: EvalConfig = EvalConfig()
+    randomization: RandomizationConfig = RandomizationConfig()  # of training rollouts (make_rollout_fn)
 
     def __post_init__(self):
         policy.check_task(self.task)
@@ -167,10 +171,15 @@ def initial_qpos(env: Env, key):
     return rollout.perturbed_stand(ix, noise, jnp)
 
 
-def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None) -> EnvState:
+def nominal_dynamics(mx) -> randomize.Dynamics:
+    return randomize.nominal(mx.nbody, mx.nv, mx.pair_friction[0, 0])
+
+
+def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None, dyn=None) -> EnvState:
     """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry).
     command: the initial (v_x^d, v_y^d, phi^d), None draws the task's (training); command_rate: its
-    constant rate of change where commands are not drawn (default 0); pushes: (K, 4) (disturbance.py)."""
+    constant rate of change where commands are not drawn (default 0); pushes: (K, 4) (disturbance.py);
+    dyn: randomize.Dynamics (None: nominal), whose model part `mx` must carry already (episode applies it)."""
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
     if env.ground == "boxes":
@@ -183,8 +192,10 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     pushes = jnp.zeros((0, 4)) if pushes is None else jnp.asarray(pushes, jnp.float32)
     gs, obs = gait.observe(gait.init_gait(robot, jnp), robot, command, env.ctrl, jnp)
     false = jnp.asarray(False)
+    dyn = nominal_dynamics(mx) if dyn is None else dyn
+    hold = gait.JointCommand(*(jnp.asarray(a) for a in gait.stand_command(ix, StandConfig())))
     return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false,
-                    false, rate, pushes, jnp.zeros(2), meas, meas)
+                    false, rate, pushes, jnp.zeros(2), meas, meas, dyn, hold)
 
 
 def joint_command(env: Env, s: EnvState, action) -> gait.JointCommand:
@@ -213,7 +224,8 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     if env.ground == "boxes":  # the boxes under the feet for this step's simulation (ground.py)
         mx = ground.window_model(mx, s.terrain, ground.feet_x(mx, s.data), env.terrain_cfg)
     d, work_abs, work_pos, pose = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub, s.pushes, t0, s.robot.rpy[2],
-                                                       env.timestep)
+                                                       env.timestep, strength=s.dyn.strength, delay=s.dyn.delay_steps,
+                                                       jc_prev=s.jc_prev)
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
     meas = state.measurement_from_mjx(ix, d)
     robot = state.from_measurement(meas, jnp, pose)
@@ -233,7 +245,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     )
     work = jnp.where(nan, 0.0, jnp.stack([work_abs, work_pos]))
     return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive),
-                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work, meas, pose)
+                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work, meas, pose, s.dyn, jc)
 
 
 class StepLog(NamedTuple):
@@ -267,16 +279,24 @@ class EpisodeStats(NamedTuple):
     metrics: metrics.Acc  # Section V's metrics (metrics.py)
 
 
-def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_rate=None, pushes=None, log: bool = False):
+def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_rate=None, pushes=None, log: bool = False,
+            dyn=None):
     """One episode of the linear policy pi(s) = M s (normalised), pure and scan-compiled: the one MJX
     episode loop, for training (make_rollout_fn) and evaluation (evaluation.py). Returns EpisodeStats,
-    and with `log` (static) also the StepLog of every control step (leading axis time)."""
+    and with `log` (static) also the StepLog of every control step (leading axis time). dyn: the
+    episode's randomize.Dynamics (None: the model as it is); the policy then sees noisy observations
+    (the normaliser's statistics are of what it sees)."""
     ix = indices()
+    if dyn is not None:
+        mx = randomize.apply(mx, dyn)
 
     def body(carry, _):
         s, acc = carry
         live = ~s.done
-        a = policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp)
+        obs = s.obs
+        if dyn is not None:
+            obs = obs + dyn.obs_noise * jax.random.normal(jax.random.fold_in(s.key, 1), obs.shape)
+        a = policy.act(M, obs, mean, std, offset, env.ctrl, jnp)
         w = live.astype(jnp.float32)
         s2 = step(env, mx, s, a)
         pos = s2.data.qpos[0:3]
@@ -288,7 +308,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
             height_err=height - env.nominal_height, along=along,
             vel=s2.gait.vel[0:2], vel_err=jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2]), work_abs=s2.work[0], work_pos=s2.work[1],
             cfg=env.eval_cfg, xp=jnp)
-        acc = (acc[0] + w * s.obs, acc[1] + w * s.obs**2, acc[2] + w, m)
+        acc = (acc[0] + w * obs, acc[1] + w * obs**2, acc[2] + w, m)
         out = s2.reward
         if log:
             d = s2.data
@@ -299,7 +319,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
                                 force=force, live=counts, nan=s2.nan))
         return (s2, acc), out
 
-    s0 = reset(env, mx, key, ter, command, command_rate, pushes)
+    s0 = reset(env, mx, key, ter, command, command_rate, pushes, dyn)
     zeros, zero = jnp.zeros(policy.OBS_DIM), jnp.asarray(0.0)
     (s, acc), out = jax.lax.scan(body, (s0, (zeros, zeros, zero, metrics.init(jnp))), None, length=env.n_control)
     rewards, logs = out if log else (out, None)
@@ -313,6 +333,7 @@ def make_rollout_fn(env: Env, offset):
     (paired antithetic rollouts), every member its own terrain drawn from the task's distribution."""
     mx = put_mjx(env.mj_model())
     offset = jnp.asarray(offset)
+    rnd = env.randomization
 
     def rollout_fn(M_batch, mean, std, bias, key):
         P = M_batch.shape[0]
@@ -324,8 +345,16 @@ def make_rollout_fn(env: Env, offset):
         keys = jax.random.split(k_ep, half)
         keys = jnp.concatenate([keys, keys])
         mx_b, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
-        run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, member_offset, k, t), in_axes=(axes, 0, 0, 0))
-        st = run(mx_b, M_batch, keys, ters)
+        if rnd.enabled:  # every pair of antithetic members its own dynamics and push (randomize.py)
+            k_dyn, k_push = jax.random.split(jax.random.fold_in(key, 1))
+            dyn = randomize.sample(k_dyn, half, rnd, mx.nbody, mx.nv, OBS_SCALE_PRIOR)
+            pushes = randomize.sample_pushes(k_push, half, rnd)
+            dyn, pushes = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), (dyn, pushes))
+            one = lambda m, M, k, t, dy, pu: episode(env, m, M, mean, std, member_offset, k, t, pushes=pu, dyn=dy)  # noqa: E731
+            st = jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0))(mx_b, M_batch, keys, ters, dyn, pushes)
+        else:
+            run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, member_offset, k, t), in_axes=(axes, 0, 0, 0))
+            st = run(mx_b, M_batch, keys, ters)
         return ars.RolloutResult(
             returns=st.ret, lengths=st.length, nan=st.nan, obs_sum=st.obs_sum, obs_sumsq=st.obs_sumsq, obs_count=st.obs_count
         )

@@ -51,11 +51,14 @@ def perturbed_stand(ix: Indices, noise, xp):
     return xp.asarray(ix.stand_qpos, dtype=xp.float32) + xp.asarray(S) @ xp.reshape(noise, (12,))
 
 
-def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes, t0, yaw, timestep: float):
+def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes, t0, yaw, timestep: float,
+                 strength=None, delay=None, jc_prev=None):
     """n_sub simulation steps of MJX under the joint command `jc` (PD + torso regulation each step), the
     pushes (disturbance.py) active from time t0 (s) on the torso, pointing from heading `yaw`.
     Returns (data, work_abs, work_pos, pose): the leg motors' work over the steps (J, metrics.power) and
-    the Measurement at the start of the last step, ControlConfig.pose_lag old (pose_lag_steps)."""
+    the Measurement at the start of the last step, ControlConfig.pose_lag old (pose_lag_steps).
+    Dynamics randomisation (randomize.py): `strength` (2, 6) scales the motors' torques; with `jc_prev`,
+    the first `delay` steps still apply that previous command (a command delay)."""
     import jax
     import jax.numpy as jnp
 
@@ -66,7 +69,10 @@ def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes,
         (d, w_abs, w_pos), _ = carry
         pose = state.measurement_from_mjx(ix, d)
         qd = d.qvel[ix.act_qvel]
-        u = gait.joint_torques(jc, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
+        now = jc if jc_prev is None else jax.tree_util.tree_map(lambda new, old: jnp.where(i >= delay, new, old), jc, jc_prev)
+        u = gait.joint_torques(now, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
+        if strength is not None:
+            u = u * strength  # the motors' torque: the commanded one times their strength
         p_abs, p_pos = metrics.power(u, qd, jnp)
         f = disturbance.force(pushes, t0 + i * timestep, yaw, jnp)
         xfrc = d.xfrc_applied.at[ix.torso_body, 0:3].set(f) if pushes.shape[0] else d.xfrc_applied

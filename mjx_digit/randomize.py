@@ -1,0 +1,79 @@
+"""Dynamics randomisation: what differs between training rollouts besides the terrain and the initial
+joint noise (Section IV-B trains on nominal dynamics; the real robot differs from any one model).
+
+`sample(key, n, cfg, n_body, n_dof)` draws a batch of `Dynamics` (config.RandomizationConfig: body masses
+and inertias, centres of mass, foot friction, motor strength, joint damping, a command delay, observation
+noise); `apply(mx, dyn)` is the model a member simulates (traceable: inside the vmapped episode, so each
+member gets its own model fields and nothing recompiles); `nominal` is the identity draw (every factor 1,
+every offset 0: the episode computes exactly what it computes without randomisation). The strength,
+delay and noise act in the environment's step (env.py, rollout.simulate_mjx); pushes during training
+episodes are drawn by `sample_pushes` in the push format of disturbance.py.
+
+Not randomised: the quantities MJX derives from masses at put_model (`body_subtreemass`, the
+constraint solver's `*_invweight0` scaling) keep their nominal values.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from mjx_digit.config import RandomizationConfig
+
+
+class Dynamics(NamedTuple):
+    """One member's dynamics (or a batch: leading axis)."""
+
+    mass_scale: object  # (n_body,) times body_mass and body_inertia
+    com_offset: object  # (n_body, 3) m, added to body_ipos
+    friction: object  # () sliding friction of the foot-ground contact pairs
+    strength: object  # (2, 6) times each leg motor's torque and torque limit
+    damping_scale: object  # (n_dof,) times dof_damping
+    delay_steps: object  # () int32, simulation steps the joint command arrives late
+    obs_noise: object  # (12,) std of the Gaussian noise added to each observation
+
+
+def nominal(n_body: int, n_dof: int, friction: float = 1.0) -> Dynamics:
+    """The model as it is (friction: the model's foot pairs' coefficient)."""
+    return Dynamics(jnp.ones(n_body), jnp.zeros((n_body, 3)), jnp.asarray(friction, jnp.float32), jnp.ones((2, 6)),
+                    jnp.ones(n_dof), jnp.asarray(0, jnp.int32), jnp.zeros(12))
+
+
+def sample(key, n: int, cfg: RandomizationConfig, n_body: int, n_dof: int, obs_scale) -> Dynamics:
+    """n draws (leading axis n). obs_scale: (12,) typical spread of each observation."""
+    k = jax.random.split(key, 7)
+    u = lambda kk, shape, lohi: jax.random.uniform(kk, shape, minval=lohi[0], maxval=lohi[1])  # noqa: E731
+    return Dynamics(
+        mass_scale=u(k[0], (n, n_body), cfg.mass_scale),
+        com_offset=u(k[1], (n, n_body, 3), (-cfg.com_offset, cfg.com_offset)),
+        friction=u(k[2], (n,), cfg.friction),
+        strength=u(k[3], (n, 2, 6), cfg.motor_strength),
+        damping_scale=u(k[4], (n, n_dof), cfg.damping_scale),
+        delay_steps=jax.random.randint(k[5], (n,), 0, cfg.max_delay_steps + 1),
+        obs_noise=jnp.broadcast_to(cfg.obs_noise * jnp.asarray(obs_scale, jnp.float32), (n, 12)),
+    )
+
+
+def apply(mx, dyn: Dynamics):
+    """mjx.Model `mx` with one member's dynamics (the world body, index 0, keeps its zero mass)."""
+    friction = mx.pair_friction.at[:, 0].set(jnp.broadcast_to(dyn.friction, mx.pair_friction.shape[:1]))
+    return mx.tree_replace({
+        "body_mass": mx.body_mass * dyn.mass_scale,
+        "body_inertia": mx.body_inertia * dyn.mass_scale[:, None],
+        "body_ipos": mx.body_ipos + jnp.asarray(dyn.com_offset).at[0].set(0.0),
+        "pair_friction": friction,
+        "dof_damping": mx.dof_damping * dyn.damping_scale,
+    })
+
+
+def sample_pushes(key, n: int, cfg: RandomizationConfig):
+    """(n, 1, 4) pushes (disturbance.py: force N, seconds, direction deg from the heading, start s); an
+    episode without a push has force 0."""
+    k = jax.random.split(key, 4)
+    on = jax.random.uniform(k[0], (n,)) < cfg.push_probability
+    force = jnp.where(on, jax.random.uniform(k[1], (n,), minval=cfg.push_force[0], maxval=cfg.push_force[1]), 0.0)
+    direction = jax.random.uniform(k[2], (n,), minval=0.0, maxval=360.0)
+    start = jax.random.uniform(k[3], (n,), minval=cfg.push_window[0], maxval=cfg.push_window[1])
+    return jnp.stack([force, jnp.full((n,), cfg.push_seconds), direction, start], axis=-1)[:, None, :]

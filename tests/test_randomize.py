@@ -1,0 +1,75 @@
+"""Dynamics randomisation (randomize.py): the nominal draw changes nothing, draws stay in their ranges
+and differ per member, and randomised training rollouts run without recompiling."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from mjx_digit import env as E, model, policy, randomize, terrain
+from mjx_digit.config import EnvConfig, RandomizationConfig
+
+CFG = RandomizationConfig(enabled=True)
+
+
+def test_draws_stay_in_their_ranges_and_differ_per_member():
+    m = model.load_mj_model("flat")
+    dyn = jax.device_get(randomize.sample(jax.random.PRNGKey(0), 64, CFG, m.nbody, m.nv, E.OBS_SCALE_PRIOR))
+    assert dyn.mass_scale.shape == (64, m.nbody) and dyn.strength.shape == (64, 2, 6)
+    for x, (lo, hi) in ((dyn.mass_scale, CFG.mass_scale), (dyn.friction, CFG.friction), (dyn.strength, CFG.motor_strength),
+                        (dyn.damping_scale, CFG.damping_scale)):
+        assert x.min() >= lo and x.max() <= hi and x.std() > 0.05 * (hi - lo)
+    assert np.abs(dyn.com_offset).max() <= CFG.com_offset
+    assert set(np.unique(dyn.delay_steps)) == set(range(CFG.max_delay_steps + 1))
+    np.testing.assert_allclose(dyn.obs_noise[0], CFG.obs_noise * E.OBS_SCALE_PRIOR, rtol=1e-6)
+    pushes = np.asarray(randomize.sample_pushes(jax.random.PRNGKey(1), 400, CFG))
+    assert pushes.shape == (400, 1, 4)
+    pushed = pushes[:, 0, 0] > 0
+    assert abs(pushed.mean() - CFG.push_probability) < 0.1 and pushes[:, 0, 0].max() <= CFG.push_force[1]
+    assert ((pushes[:, 0, 3] >= CFG.push_window[0]) & (pushes[:, 0, 3] <= CFG.push_window[1])).all()
+    mx = model.put_mjx(m)
+    one = jax.tree_util.tree_map(lambda x: x[3], dyn)
+    mr = randomize.apply(mx, one)
+    np.testing.assert_allclose(np.asarray(mr.body_mass), m.body_mass * one.mass_scale, rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(mr.pair_friction[:, 0]), one.friction, rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(mr.body_ipos[1:]), m.body_ipos[1:] + one.com_offset[1:], atol=1e-6)
+
+
+def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
+    env = E.Env("slope", env=EnvConfig(episode_seconds=0.4), ground="boxes")
+    mx = model.put_mjx(env.mj_model())
+    M = jnp.asarray(policy.hand_tuned("slope", env.ctrl))
+    offset = jnp.asarray(policy.action_offset("slope", env.ctrl, env.env.terrain_speed))
+    zeros, ones = jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM)
+    ter = terrain.Terrain(*(jnp.asarray(a) for a in terrain.parse_spec("slope:5")))
+    key = jax.random.PRNGKey(2)
+    plain = jax.jit(lambda k: E.episode(env, mx, M, zeros, ones, offset, k, ter))(key)
+    with_dyn = jax.jit(lambda k, d: E.episode(env, mx, M, zeros, ones, offset, k, ter, dyn=d))
+    same = with_dyn(key, E.nominal_dynamics(mx))
+    for a, b in zip(jax.tree_util.tree_leaves(plain), jax.tree_util.tree_leaves(same)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    drawn = jax.tree_util.tree_map(lambda x: x[0], randomize.sample(jax.random.PRNGKey(3), 1, CFG, mx.nbody, mx.nv,
+                                                                    E.OBS_SCALE_PRIOR))
+    other = with_dyn(key, drawn)
+    assert not np.asarray(other.nan) and float(other.metrics.work_abs) != float(plain.metrics.work_abs)
+    assert float(other.obs_sumsq.sum()) != float(plain.obs_sumsq.sum())  # the policy saw noisy observations
+
+
+def test_randomised_training_rollouts_survive_without_recompiling():
+    env = E.Env("slope", env=EnvConfig(episode_seconds=1.0), randomization=CFG)
+    offset = policy.action_offset("slope", env.ctrl, env.env.terrain_speed)
+    traces = []
+    fn = E.make_rollout_fn(env, offset)
+
+    @jax.jit
+    def run(key):
+        traces.append(1)
+        M = jnp.broadcast_to(jnp.asarray(policy.hand_tuned("slope", env.ctrl)), (4, policy.ACTION_DIM, policy.OBS_DIM))
+        return fn(M, jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM), jnp.zeros(policy.ACTION_DIM), key)
+
+    a, b = (jax.device_get(run(jax.random.PRNGKey(k))) for k in (0, 1))
+    assert len(traces) == 1
+    for res in (a, b):
+        assert not np.any(res.nan) and np.all(res.returns > 0)
+    assert not np.allclose(a.returns, b.returns)
