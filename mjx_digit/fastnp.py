@@ -4,17 +4,26 @@ replaced by cheaper equivalents of the same values: the array namespace `xp` of 
 kinematics.py, trajectory.py, policy.py, state.py); only the namespace differs.
 
 - `stack`: `np.asarray` of the list (about 0.3 us for a few scalars, against 3 us for `np.stack`).
-- `clip`: `np.minimum(np.maximum(...))` (1 us, against 2-2.5 us for `np.clip` on a scalar or a (2,) array).
-- `where` with a scalar condition and operands of one shape: the operand picked (np.where: 1.3 us).
+- `clip`: `np.minimum(np.maximum(...))` (1 us, against 2-2.5 us for `np.clip` on a scalar or a (2,) array);
+  on a NumPy float64 scalar with scalar bounds, in Python (0.2 us; np.maximum's and np.minimum's rule, NaN
+  propagating). `maximum`, `minimum` likewise (np.maximum on two scalars: 0.5 us).
+- `where` with a scalar condition and operands of one shape: the operand picked, without np.where's type
+  promotion (np.where: 1.3 us); a scalar or 0-d operand as a NumPy scalar (np.where would give a 0-d
+  array, whose every later operation costs 0.25 us, against 0.03 us for a NumPy scalar's).
 - `broadcast_to`: the array itself when it has the shape already (np.broadcast_to: 8 us).
+- `cumsum`: `np.add.accumulate` (the same sums; np.cumsum's dispatch costs 1 us more).
 """
 
 from __future__ import annotations
 
+import builtins as _builtins
+
 import numpy as _np
 from numpy import *  # noqa: F401,F403  (the namespace: everything else is NumPy's own)
 
-__all__ = [name for name in dir(_np) if not name.startswith("_")] + ["stack", "clip", "broadcast_to", "where"]  # noqa: PLE0604
+__all__ = [name for name in dir(_np) if not name.startswith("_")] + ["stack", "clip", "maximum", "minimum", "broadcast_to", "where", "cumsum"]  # noqa: PLE0604
+
+_ndarray, _float64, _add = _np.ndarray, _np.float64, _np.add
 
 
 def stack(arrays, axis=0):
@@ -27,9 +36,39 @@ def stack(arrays, axis=0):
     return _np.moveaxis(out, 0, axis)
 
 
+# `from numpy import *` shadows `bool` (np.bool): the builtins by name
+_bool, _int, _float = _builtins.bool, _builtins.int, _builtins.float
+_SCALAR = (_float, _int, _float64)
+_np_maximum, _np_minimum = _np.maximum, _np.minimum
+
+
+def _smax(a, b):  # np.maximum's rule on scalars: a if a > b or a is NaN, else b (so NaN propagates)
+    return a if (a > b or a != a) else b
+
+
+def _smin(a, b):
+    return a if (a < b or a != a) else b
+
+
+def maximum(a, b):
+    """np.maximum; on a NumPy float64 scalar and a scalar, on Python floats (0.1 us, against 0.5 us)."""
+    if a.__class__ is _float64 and b.__class__ in _SCALAR:
+        return _float64(_smax(a, b))
+    return _np_maximum(a, b)
+
+
+def minimum(a, b):
+    """np.minimum; on a NumPy float64 scalar and a scalar, on Python floats."""
+    if a.__class__ is _float64 and b.__class__ in _SCALAR:
+        return _float64(_smin(a, b))
+    return _np_minimum(a, b)
+
+
 def clip(a, a_min, a_max):
     """np.clip, as min(max(a, a_min), a_max)."""
-    return _np.minimum(_np.maximum(a, a_min), a_max)
+    if a.__class__ is _float64 and a_min.__class__ in _SCALAR and a_max.__class__ in _SCALAR:
+        return _float64(_smin(_smax(a, a_min), a_max))
+    return _np_minimum(_np_maximum(a, a_min), a_max)
 
 
 def broadcast_to(a, shape):
@@ -39,11 +78,37 @@ def broadcast_to(a, shape):
     return _np.broadcast_to(a, shape)
 
 
-_SCALAR_BOOL = (bool, _np.bool_)
+def cumsum(a, axis=None):
+    """np.cumsum of a float array along an axis, as np.add.accumulate."""
+    if axis is None or a.__class__ is not _ndarray:
+        return _np.cumsum(a, axis)
+    return _add.accumulate(a, axis)
+
+
+_SCALARS = frozenset((_bool, _int, _float, _np.bool_, _np.int32, _np.int64, _np.float32, _float64))
+
+
+def _shape(a):
+    c = a.__class__
+    if c is _ndarray:
+        return a.shape
+    return () if c in _SCALARS else _np.shape(a)
 
 
 def where(condition, x, y):
-    """np.where; with a scalar condition and x, y of one shape, the one picked (as an array)."""
-    if type(condition) in _SCALAR_BOOL and _np.shape(x) == _np.shape(y):
-        return _np.asarray(x if condition else y)
+    """np.where; with a scalar condition and x, y of one shape, the one picked (an array as it is; a Python
+    scalar, a NumPy scalar or a 0-d array as a NumPy scalar)."""
+    c = condition.__class__
+    if c is _np.bool_ or c is _bool:
+        xc, yc = x.__class__, y.__class__
+        if xc is _ndarray and yc is _ndarray:
+            if x.shape == y.shape:
+                out = x if condition else y
+                return out if out.ndim else out[()]
+        elif xc in _SCALARS and yc in _SCALARS:
+            out = x if condition else y
+            return _float64(out) if out.__class__ is _float else _np.asarray(out)[()] if out.__class__ in (_bool, _int) else out
+        elif _shape(x) == _shape(y):
+            out = _np.asarray(x if condition else y)
+            return out if out.ndim else out[()]
     return _np.where(condition, x, y)
