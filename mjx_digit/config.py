@@ -20,6 +20,25 @@ PASSIVE = ("shin", "tarsus")  # measured, unactuated leg joints (encoders), per 
 MOTOR_TORQUE_LIMIT = (126.7, 79.2, 216.9, 231.3, 80.0, 25.0)
 
 
+def by_identity(fn):
+    """Memoises fn(config) on the config object's identity: the controller's per-call constants (tuples as
+    arrays, gain tables) without hashing a frozen dataclass (microseconds a call) or re-converting them."""
+    memo: dict = {}
+
+    def cached(cfg):
+        hit = memo.get(id(cfg))
+        if hit is not None and hit[0] is cfg:
+            return hit[1]
+        if len(memo) > 64:  # configs made per call: keep the memo small
+            memo.clear()
+        out = memo[id(cfg)] = (cfg, fn(cfg))
+        return out[1]
+
+    cached.__wrapped__ = fn
+    cached.__doc__ = fn.__doc__
+    return cached
+
+
 @dataclasses.dataclass(frozen=True)
 class TerrainConfig:
     """The heightfield grid that carries every terrain family (see terrain.py)."""

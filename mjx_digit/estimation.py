@@ -6,7 +6,11 @@ robot's computer (numpy).
 
 from __future__ import annotations
 
+import numpy as np
+
 from mjx_digit.config import SIDE_SIGN, ControlConfig
+
+_NEG_SIDE = -np.asarray(SIDE_SIGN)  # -side of each leg: + on a loaded foot's deflection
 
 
 def foot_force(spring, cfg: ControlConfig, xp):
@@ -17,8 +21,7 @@ def foot_force(spring, cfg: ControlConfig, xp):
     F = k_shin * deflection / lever, with the lever calibrated by standing (ControlConfig.contact_lever).
     A loaded left shin deflects negatively, a loaded right one positively (mirrored joints).
     """
-    side = xp.asarray(SIDE_SIGN)
-    return xp.maximum(-side * spring, 0.0) * cfg.shin_stiffness / cfg.contact_lever
+    return xp.maximum(xp.asarray(_NEG_SIDE) * spring, 0.0) * cfg.shin_stiffness / cfg.contact_lever
 
 
 def detect_contact(contact, force, cfg: ControlConfig, xp):

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from mjx_digit import estimation, kinematics, policy, trajectory
-from mjx_digit.config import SIDE_SIGN, ControlConfig, StandConfig
+from mjx_digit.config import SIDE_SIGN, ControlConfig, StandConfig, by_identity
 from mjx_digit.state import RobotState
 
 if TYPE_CHECKING:  # the controller needs no model (the robot has no MuJoCo); only stand_command takes one
@@ -43,16 +43,41 @@ def _side(swing, xp):
     return xp.where(swing == 0, 1.0, -1.0)
 
 
-def _unstack(a):
-    return a[0], a[1], a[2], a[3]
+_CONCRETE = (np.ndarray, np.integer, int)
 
 
 def _pick(rows, i):
     """rows[i] for a traced or concrete i in {0, 1}, without gather on a side index (a concrete NumPy i,
     on the robot, indexes: the same value, without three array operations)."""
-    if isinstance(i, (np.ndarray, np.integer, int)):
+    if isinstance(i, _CONCRETE):
         return rows[int(i)]
     return rows[0] * (1 - i) + rows[1] * i
+
+
+def _by_leg(swing, a, b, xp):
+    """(2, ...) rows: `a` on the swing leg (swing: 0 left, 1 right), `b` on the other."""
+    if isinstance(swing, _CONCRETE):
+        return xp.stack([a, b] if int(swing) == 0 else [b, a])
+    is_swing = xp.stack([swing == 0, swing == 1]).reshape((2,) + (1,) * xp.ndim(a))
+    return xp.where(is_swing, a, b)
+
+
+_MIRROR_Y = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 1.0]])  # trajectory.mirror's factors, by swing leg
+_MIRROR_Y.setflags(write=False)
+
+
+@by_identity
+def _tables(cfg: ControlConfig):
+    """Per swing leg (index 0: the left leg swings, 1: the right one), read-only: the joint gains kp, kd
+    (2, 6) of both legs, the stance indicator (2,), and the observation's mirror (12,)."""
+    sw_kp, st_kp, sw_kd, st_kd = (np.asarray(v, np.float64) for v in (cfg.swing_kp, cfg.stance_kp, cfg.swing_kd, cfg.stance_kd))
+    out = {"kp": np.stack([np.stack([sw_kp, st_kp]), np.stack([st_kp, sw_kp])]),
+           "kd": np.stack([np.stack([sw_kd, st_kd]), np.stack([st_kd, sw_kd])]),
+           "stance": np.array([[0.0, 1.0], [1.0, 0.0]]),
+           "mirror": np.stack([np.ones(policy.OBS_DIM, np.float32), policy.MIRROR])}
+    for a in out.values():
+        a.setflags(write=False)
+    return out
 
 
 def init_gait(robot: RobotState, xp) -> GaitState:
@@ -108,7 +133,7 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
     reset = touchdown | (tau_next >= 1.0)
     new_swing = xp.where(reset, stance, gs.swing).astype(xp.int32)
     # the new swing leg lifts off from where it stands (left-equivalent coordinates)
-    start_new = trajectory.mirror(_pick(robot.toe, new_swing), _side(new_swing, xp), xp)
+    start_new = _pick(robot.toe, new_swing) * _pick(xp.asarray(_MIRROR_Y), new_swing)  # trajectory.mirror
     return GaitState(
         tau=xp.where(reset, 0.0, tau_next),
         swing=new_swing,
@@ -141,7 +166,7 @@ def observe(gs: GaitState, robot: RobotState, command, cfg: ControlConfig, xp):
     """Phase update, then the policy's observation, mirrored for a right-leg swing.
     Returns (gait state, observation)."""
     gs = update_phase(gs, robot, cfg, xp)
-    mirror = xp.where(gs.swing == 0, xp.ones(policy.OBS_DIM), xp.asarray(policy.MIRROR))
+    mirror = _pick(xp.asarray(_tables(cfg)["mirror"]), gs.swing)
     return gs, observation(robot, gs, command, xp) * mirror
 
 
@@ -156,25 +181,23 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     land = trajectory.landing_point(action, cfg, xp)
     target = trajectory.swing_point(gs.tau, gs.start, land, cfg, xp)
     hip_yaw = -action[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
-    hr, _, hp, knee = _unstack(kinematics.leg_ik(target, hip_yaw, 1, xp))
-    q_sw = _pick(robot.q, gs.swing) * side  # measured swing-leg joints, left-equivalent
-    tr, tp = ankle_targets(q_sw[0], q_sw[2], psi_m, robot.rpy[1], gamma_m, gs.plane[1], cfg)
-    swing_q = xp.stack([hr, hip_yaw, hp, knee, tp, tr]) * side
+    hr, hp, knee = kinematics.leg_ik_parts(target[0], target[1], target[2], hip_yaw, 1, xp)
+    q_sw = _pick(robot.q, gs.swing)  # measured swing-leg joints (side's own; times side: left-equivalent)
+    tr, tp = ankle_targets(q_sw[0] * side, q_sw[2] * side, psi_m, robot.rpy[1], gamma_m, gs.plane[1], cfg)
+    swing_q = xp.stack([hr * side, hip_yaw * side, hp * side, knee * side, tp * side, tr * side])
 
     # stance leg: knee holds the leg length at the current toe x, y; hip yaw returns to 0
-    stance = 1 - gs.swing
-    toe_st = trajectory.mirror(_pick(robot.toe, stance), -side, xp)
+    toe_st = _pick(robot.toe, 1 - gs.swing)  # mirrored (left-equivalent): y times -side
     z_st = cfg.nominal_toe[2] + action[4]
-    knee_st = kinematics.leg_ik(xp.stack([toe_st[0], toe_st[1], z_st]), 0.0 * hip_yaw, 1, xp)[3]
+    knee_st = kinematics.leg_ik_parts(toe_st[0], toe_st[1] * -side, z_st, 0.0 * hip_yaw, 1, xp)[2]
     zero = 0.0 * knee_st
-    stance_q = xp.stack([zero, zero, zero, knee_st, zero, zero]) * -side
+    stance_q = xp.stack([zero, zero, zero, knee_st * -side, zero, zero])
 
-    is_swing = xp.stack([gs.swing == 0, gs.swing == 1])[:, None]
-    kp = xp.where(is_swing, xp.asarray(cfg.swing_kp), xp.asarray(cfg.stance_kp))
-    kd = xp.where(is_swing, xp.asarray(cfg.swing_kd), xp.asarray(cfg.stance_kd))
-    q_target = xp.where(is_swing, swing_q[None, :], stance_q[None, :])
-    jc = JointCommand(q_target=q_target, kp=kp, kd=kd, stance=(~is_swing[:, 0]).astype(q_target.dtype))
-    return jc
+    tables = _tables(cfg)
+    q_target = _by_leg(gs.swing, swing_q, stance_q, xp)
+    kp, kd = _pick(xp.asarray(tables["kp"]), gs.swing), _pick(xp.asarray(tables["kd"]), gs.swing)
+    stance = _pick(xp.asarray(tables["stance"]), gs.swing)
+    return JointCommand(q_target=q_target, kp=kp, kd=kd, stance=xp.asarray(stance, dtype=q_target.dtype))
 
 
 def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset, cfg: ControlConfig, xp):
@@ -204,12 +227,6 @@ def roll_pitch_from_quat(quat, xp):
     return roll, pitch
 
 
-# Where the torso regulation's two torques go, (2, 6) in ACTUATED order: hip roll of both legs, and hip
-# pitch with the right leg mirrored (a positive left hip-pitch torque pitches the torso back).
-_REG_ROLL = np.zeros((2, 6)); _REG_ROLL[:, 0] = 1.0
-_REG_PITCH = np.zeros((2, 6)); _REG_PITCH[:, 2] = -np.asarray(SIDE_SIGN)
-
-
 def torso_regulation(stance, quat, gyro, cfg: ControlConfig, xp):
     """Torso regulation on the stance hip (Section III-C, "Torso Regulation", attitude targets zero), (2, 6):
 
@@ -217,11 +234,15 @@ def torso_regulation(stance, quat, gyro, cfg: ControlConfig, xp):
         u_hp = -S_f (P_hp (0 - theta) + D_hp (0 - theta_dot))
 
     stance: (2,) 1.0 on the regulating leg; quat: torso orientation (w, x, y, z); gyro: torso angular
-    velocity (body frame)."""
+    velocity (body frame). The torques go to the hip roll of either leg, and to the hip pitch with the right
+    leg mirrored (a positive left hip-pitch torque pitches the torso back); every other entry is 0."""
     psi, theta = roll_pitch_from_quat(quat, xp)
     u_hr = cfg.torso_kp[0] * (0.0 - psi) + cfg.torso_kd[0] * (0.0 - gyro[0])
     u_hp = cfg.torso_kp[1] * (0.0 - theta) + cfg.torso_kd[1] * (0.0 - gyro[1])
-    return stance[:, None] * (u_hr * xp.asarray(_REG_ROLL) + u_hp * xp.asarray(_REG_PITCH))
+    zero = 0.0 * u_hr
+    # one array of the twelve scalars (xp.asarray of nested lists: a single call in NumPy and JAX alike)
+    return xp.asarray([[s * u_hr, zero, s * (-sign * u_hp), zero, zero, zero]
+                       for s, sign in ((stance[0], SIDE_SIGN[0]), (stance[1], SIDE_SIGN[1]))])
 
 
 def joint_torques(jc: JointCommand, q, qd, quat, gyro, limit, cfg: ControlConfig, xp):

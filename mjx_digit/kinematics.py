@@ -162,6 +162,78 @@ def sagittal_fk(hip_pitch, knee, xp=np, model: LegModel | None = None, shin=None
     return _rot_y(s1 * (hip_pitch - r1), x + x1, z + z1, xp)
 
 
+# Forward kinematics, one pass for the toe position and the foot orientation of a leg (legs_fk: both legs).
+# Every joint turns by t = axis * (q_le - ref) about its axis, q_le the left-equivalent value (side * q); the
+# cosines and sines of all of a leg's joints come from one ufunc call each on one small array, the chains
+# then run on their elements (scalars for one leg: a NumPy scalar operation costs a tenth of a (2,) array's).
+# The operations are those of sagittal_fk and of the chain of rotations of foot_roll_pitch, in their order,
+# so the values are theirs exactly (native episodes are chaotic: a last-bit difference changes their outcome).
+
+_COEFS: dict = {}  # id(model) -> (model, coefficients): a dataclass's hash costs microseconds a call
+_LEGS_SIDE = np.array([[1.0], [-1.0]])  # config.SIDE_SIGN as a column
+
+
+def _angle_coefs(model: LegModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(axis, axis * ref, side * axis of both legs (2, 8)) per joint of model.LEG_JOINTS: the joint's angle
+    is t = axis * q_le - axis * ref = (side * axis) q - axis * ref."""
+    hit = _COEFS.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    axes = np.array((model.roll_axis, model.yaw_axis, *model.sagittal_axes, model.foot_axes[0], model.foot_axes[1]))
+    refs = np.array((0.0, 0.0, *model.sagittal_refs, model.foot_refs[0], model.foot_refs[1]))
+    out = (axes, axes * refs, _LEGS_SIDE * axes)
+    for arr in out:
+        arr.setflags(write=False)
+    _COEFS[id(model)] = (model, out)
+    return out
+
+
+def _fk_trig(q, side_axis, axis_ref, xp):
+    """cos, sin of each joint's angle t (..., 8) for q (..., 8) of model.LEG_JOINTS (side_axis = side * axis
+    broadcasting with q), and of the foot's sagittal angle (...): the sum of the sagittal joints' and the toe
+    pitch's angles, added in order (hip pitch first), as foot_roll_pitch sums them."""
+    t = q * xp.asarray(side_axis) - xp.asarray(axis_ref)
+    sag = xp.cumsum(t[..., 2:7], axis=-1)[..., 4]
+    return xp.cos(t), xp.sin(t), xp.cos(sag), xp.sin(sag)
+
+
+def _toe_point(ct, st, side, m: LegModel):
+    """Toe position relative to the hip-roll joint, torso frame, as (x, y, z), from _fk_trig's values with the
+    joint first (ct[k]: the k-th joint's; on a 1-D row, a scalar: a[..., k] would be a 0-d array, 10x slower)."""
+    (x1, z1), (x2, z2), (x3, z3), (x4, z4) = m.sagittal_offsets
+    # sagittal chain tarsus -> shin -> knee -> hip pitch (sagittal_fk's order of operations, so its values
+    # exactly), R_y(t) (x, z) = (c x + s z, c z - s x), then the hip-pitch joint's offset
+    c, s = ct[5], st[5]
+    x, z = c * x4 + s * z4, c * z4 - s * x4
+    c, s, x, z = ct[4], st[4], x + x3, z + z3
+    x, z = c * x + s * z, c * z - s * x
+    c, s, x, z = ct[3], st[3], x + x2, z + z2
+    x, z = c * x + s * z, c * z - s * x
+    c, s, x, z = ct[2], st[2], x + x1, z + z1
+    big_x, big_z = (c * x + s * z) + m.pitch_offset[0], (c * z - s * x) + m.pitch_offset[1]
+    ox, oy, oz = m.yaw_offset
+    wx = ox + big_x * ct[1]  # hip yaw (axis (0, 0, yaw_axis))
+    wy = oy + big_x * st[1]
+    wz = oz + big_z
+    c, s = ct[0], st[0]  # hip roll (axis (roll_axis, 0, 0))
+    return wx, side * (c * wy - s * wz), s * wy + c * wz
+
+
+def _foot_row(ct, st, cf, sf, side, torso_row):
+    """(r0, r1, r2): the world z axis in the foot frame, left-equivalent (the third row of R_wb R_bf times
+    P), from _fk_trig's values with the joint first (as _toe_point): roll = atan2(side r1, r2), pitch = -asin(r0)."""
+    r0, r1, r2 = torso_row[0], side * torso_row[1], torso_row[2]  # row vector times P
+    c, s = ct[0], st[0]  # r @ Rx(hip roll)
+    r1, r2 = r1 * c + r2 * s, r2 * c - r1 * s
+    c, s = ct[1], st[1]  # r @ Rz(hip yaw)
+    r0, r1 = r0 * c + r1 * s, r1 * c - r0 * s
+    c, s = cf, sf  # r @ Ry(sagittal joints and toe pitch)
+    r0, r2 = r0 * c - r2 * s, r0 * s + r2 * c
+    c, s = ct[7], st[7]  # r @ Rx(toe roll)
+    r1, r2 = r1 * c + r2 * s, r2 * c - r1 * s
+    return r0, r1, r2
+
+
 def leg_fk(q, side=1, xp=np, model: LegModel | None = None):
     """Forward kinematics: toe position relative to the hip-roll joint, torso frame, shape (..., 3).
 
@@ -175,17 +247,14 @@ def leg_fk(q, side=1, xp=np, model: LegModel | None = None):
         raise ValueError(f"q must be an array of shape (..., 4) or (..., 6), got shape {tuple(q.shape)}")
     _check_side(side)
     m = _model(model)
-    roll, yaw, pitch, knee = (side * q[..., i] for i in range(4))
-    shin, tarsus = (side * q[..., 4], side * q[..., 5]) if q.shape[-1] == 6 else (None, None)
-    x_s, z_s = sagittal_fk(pitch, knee, xp, m, shin, tarsus)
-    big_x, big_z = x_s + m.pitch_offset[0], z_s + m.pitch_offset[1]
-    theta = m.yaw_axis * yaw
-    ox, oy, oz = m.yaw_offset
-    wx = ox + big_x * xp.cos(theta)
-    wy = oy + big_x * xp.sin(theta)
-    wz = oz + big_z
-    c, s = xp.cos(m.roll_axis * roll), xp.sin(m.roll_axis * roll)
-    return xp.stack([wx, side * (c * wy - s * wz), s * wy + c * wz], axis=-1)
+    scalar = isinstance(side, (int, float))
+    column = side if scalar else xp.asarray(side)[..., None]
+    zero = 0.0 * q[..., 0:1]
+    if q.shape[-1] == 4:  # shin at rest, tarsus from the coupling (that side's own value)
+        q = xp.concatenate([q, zero, tarsus_from_knee(q[..., 3:4], column, 0.0, m)], axis=-1)
+    axis, axis_ref, _ = _angle_coefs(m)
+    ct, st, _, _ = _fk_trig(xp.concatenate([q, zero, zero], axis=-1), column * axis, axis_ref, xp)  # toe joints unused
+    return xp.stack(_toe_point(xp.moveaxis(ct, -1, 0), xp.moveaxis(st, -1, 0), side if scalar else xp.asarray(side), m), axis=-1)
 
 
 def foot_roll_pitch(q, side, torso_row, xp=np, model: LegModel | None = None):
@@ -199,22 +268,55 @@ def foot_roll_pitch(q, side, torso_row, xp=np, model: LegModel | None = None):
     P R_bf(left-equivalent q) P, P = diag(1, -1, 1). Returns (..., 2).
     """
     m = _model(model)
-    a = [side * q[..., i] for i in range(8)]
-    sag = sum(s * (a[k] - r) for s, r, k in zip(m.sagittal_axes, m.sagittal_refs, (2, 3, 4, 5)))
-    sag = sag + m.foot_axes[0] * (a[6] - m.foot_refs[0])
-    r0, r1, r2 = torso_row[0], side * torso_row[1], torso_row[2]  # row vector times P
-    c, s = xp.cos(m.roll_axis * a[0]), xp.sin(m.roll_axis * a[0])  # r @ Rx
-    r1, r2 = r1 * c + r2 * s, r2 * c - r1 * s
-    c, s = xp.cos(m.yaw_axis * a[1]), xp.sin(m.yaw_axis * a[1])  # r @ Rz
-    r0, r1 = r0 * c + r1 * s, r1 * c - r0 * s
-    c, s = xp.cos(sag), xp.sin(sag)  # r @ Ry
-    r0, r2 = r0 * c - r2 * s, r0 * s + r2 * c
-    c, s = xp.cos(m.foot_axes[1] * (a[7] - m.foot_refs[1])), xp.sin(m.foot_axes[1] * (a[7] - m.foot_refs[1]))
-    r1, r2 = r1 * c + r2 * s, r2 * c - r1 * s  # r @ Rx
-    # back to the actual side (times P): the row is the third row of R_hf = R_z^T R_wb R_bf
+    scalar = isinstance(side, (int, float))
+    axis, axis_ref, _ = _angle_coefs(m)
+    trig = _fk_trig(xp.asarray(q), (side if scalar else xp.asarray(side)[..., None]) * axis, axis_ref, xp)
+    ct, st, cf, sf = trig
+    r0, r1, r2 = _foot_row(xp.moveaxis(ct, -1, 0), xp.moveaxis(st, -1, 0), cf, sf, side, torso_row)
     roll = xp.arctan2(side * r1, r2)
     pitch = -xp.arcsin(xp.clip(r0, -1.0, 1.0))
     return xp.stack([roll, pitch], axis=-1)
+
+
+def legs_fk(q, torso_row, xp=np, model: LegModel | None = None):
+    """Both legs at once: toe positions (2, 3) (leg_fk of the measured shin and tarsus) and foot roll and
+    pitch (2, 2) (foot_roll_pitch) for q (2, 8), rows left/right, columns model.LEG_JOINTS (each side's own
+    joints); torso_row: (3,) as for foot_roll_pitch. One pass: the cosines and sines of both legs' joints
+    in four ufunc calls, then each leg's chains on scalars, one arctan2 for both feet's roll. The values
+    are leg_fk's and foot_roll_pitch's exactly."""
+    m = _model(model)
+    _, axis_ref, legs_axis = _angle_coefs(m)
+    ct, st, cf, sf = _fk_trig(q, legs_axis, axis_ref, xp)
+    left, right = (ct[0], st[0]), (ct[1], st[1])
+    # xp.asarray of nested lists of scalars: one call (xp.stack of stacks: three)
+    toes = xp.asarray([_toe_point(*left, 1.0, m), _toe_point(*right, -1.0, m)])
+    l0, l1, l2 = _foot_row(*left, cf[0], sf[0], 1.0, torso_row)
+    r0, r1, r2 = _foot_row(*right, cf[1], sf[1], -1.0, torso_row)
+    roll = xp.arctan2(xp.asarray([l1, -r1]), xp.asarray([l2, r2]))  # side * r1
+    return toes, xp.asarray([[roll[0], -xp.arcsin(xp.clip(l0, -1.0, 1.0))], [roll[1], -xp.arcsin(xp.clip(r0, -1.0, 1.0))]])
+
+
+def _components(a, n: int):
+    """The n components along the last axis: scalars of a 1-D array (a[..., i] would give 0-d arrays, whose
+    every later operation costs about ten times a NumPy scalar's), arrays (...) of a batch."""
+    if a.ndim == 1:
+        return tuple(a[i] for i in range(n))
+    return tuple(a[..., i] for i in range(n))
+
+
+def _sagittal(px, py, pz, hip_yaw, side, m: LegModel, xp):
+    """sagittal_target on the target's components (scalars or arrays of one batch shape)."""
+    py = side * py
+    theta = m.yaw_axis * (side * hip_yaw)
+    ox, oy, oz = m.yaw_offset
+    # The hip roll turns about x, so it leaves x alone: the yawed leg must reach p_x.
+    big_x = (px - ox) / xp.cos(theta)
+    wy = oy + big_x * xp.sin(theta)
+    # Rolling keeps the distance to the roll axis: |(w_y, w_z)| = |(p_y, p_z)|, with the foot below the hip.
+    wz = -xp.sqrt(xp.maximum(py * py + pz * pz - wy * wy, 0.0))
+    # The roll turns (w_y, w_z) onto (p_y, p_z).
+    roll = m.roll_axis * xp.arctan2(wy * pz - wz * py, wy * py + wz * pz)
+    return side * roll, big_x - m.pitch_offset[0], wz - oz - m.pitch_offset[1]
 
 
 def sagittal_target(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):
@@ -226,18 +328,7 @@ def sagittal_target(target, hip_yaw, side=1, xp=np, model: LegModel | None = Non
     target = xp.asarray(target)
     _check_last_dim("target", target, 3)
     _check_side(side)
-    m = _model(model)
-    px, py, pz = target[..., 0], side * target[..., 1], target[..., 2]
-    theta = m.yaw_axis * (side * hip_yaw)
-    ox, oy, oz = m.yaw_offset
-    # The hip roll turns about x, so it leaves x alone: the yawed leg must reach p_x.
-    big_x = (px - ox) / xp.cos(theta)
-    wy = oy + big_x * xp.sin(theta)
-    # Rolling keeps the distance to the roll axis: |(w_y, w_z)| = |(p_y, p_z)|, with the foot below the hip.
-    wz = -xp.sqrt(xp.maximum(py * py + pz * pz - wy * wy, 0.0))
-    # The roll turns (w_y, w_z) onto (p_y, p_z).
-    roll = m.roll_axis * xp.arctan2(wy * pz - wz * py, wy * py + wz * pz)
-    return side * roll, big_x - m.pitch_offset[0], wz - oz - m.pitch_offset[1]
+    return _sagittal(*_components(target, 3), hip_yaw, side, _model(model), xp)
 
 
 def reduced_ik(x_s, z_s, xp=np, model: LegModel | None = None):
@@ -254,6 +345,15 @@ def reduced_ik(x_s, z_s, xp=np, model: LegModel | None = None):
     return _horner(m.pitch_poly, u) - m.sagittal_axes[0] * beta, _horner(m.knee_poly, u)
 
 
+def leg_ik_parts(px, py, pz, hip_yaw, side=1, xp=np, model: LegModel | None = None):
+    """leg_ik on the target's components px, py, pz (scalars, or arrays of one batch shape): that side's
+    (hip_roll, hip_pitch, knee) values (the hip yaw is the one given)."""
+    m = _model(model)
+    roll, x_s, z_s = _sagittal(px, py, pz, hip_yaw, side, m, xp)
+    pitch, knee = reduced_ik(x_s, z_s, xp, m)
+    return roll, side * pitch, side * knee
+
+
 def leg_ik(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):
     """Inverse kinematics of one leg: joint values (hip_roll, hip_yaw, hip_pitch, knee), shape (..., 4).
 
@@ -263,7 +363,8 @@ def leg_ik(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):
     Step 1 is closed-form trigonometry (`sagittal_target`), step 2 the paper's "reduced IK" in its fitted
     closed form (`reduced_ik`).
     """
-    m = _model(model)
-    roll, x_s, z_s = sagittal_target(target, hip_yaw, side, xp, m)
-    pitch, knee = reduced_ik(x_s, z_s, xp, m)
-    return xp.stack([roll, xp.broadcast_to(hip_yaw, roll.shape), side * pitch, side * knee], axis=-1)
+    target = xp.asarray(target)
+    _check_last_dim("target", target, 3)
+    _check_side(side)
+    roll, pitch, knee = leg_ik_parts(*_components(target, 3), hip_yaw, side, xp, model)
+    return xp.stack([roll, xp.broadcast_to(hip_yaw, xp.shape(roll)), pitch, knee], axis=-1)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjx_digit.config import ControlConfig
+from mjx_digit.config import ControlConfig, by_identity
 
 OBS_NAMES = ("psi", "theta", "e_phi", "psi_dot", "theta_dot", "phi_dot", "gamma", "alpha", "e_vx", "e_vy", "e_vz", "v_x_d")
 ACTION_NAMES = ("step_length", "varphi", "x_shift", "y_shift", "z_shift")
@@ -108,7 +108,17 @@ def offset_with_bias(offset, action_scale, bias):
     return offset + action_scale * bias
 
 
+@by_identity
+def _action_arrays(cfg: ControlConfig):
+    """cfg's action scale and limits as (read-only) float64 arrays."""
+    out = tuple(np.asarray(v, np.float64) for v in (cfg.action_scale, cfg.action_low, cfg.action_high))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
     """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped."""
-    a = offset + xp.asarray(cfg.action_scale) * (M @ ((obs - mean) / std))
-    return xp.clip(a, xp.asarray(cfg.action_low), xp.asarray(cfg.action_high))
+    scale, low, high = _action_arrays(cfg)
+    a = offset + xp.asarray(scale) * (M @ ((obs - mean) / std))
+    return xp.clip(a, xp.asarray(low), xp.asarray(high))

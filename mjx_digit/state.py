@@ -81,16 +81,18 @@ def yaw_rotation_t(yaw, xp):
     return xp.stack([xp.stack([c, s, z]), xp.stack([-s, c, z]), xp.stack([z, z, o])])
 
 
+def _quat_entries(quat):
+    """The nine entries R_ij (row-major) of the rotation matrix of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    return (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+
+
 def rotation_from_quat(quat, xp):
     """Rotation matrix (3, 3) of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
-    return xp.stack([
-        xp.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
-        xp.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
-        xp.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]),
-    ])
-
-
+    e = _quat_entries(quat)
+    return xp.stack([xp.stack(e[0:3]), xp.stack(e[3:6]), xp.stack(e[6:9])])
 
 
 def leg_joints(meas: Measurement, xp):
@@ -102,29 +104,29 @@ def from_measurement(meas: Measurement, xp, pose: Measurement | None = None,
                      model: kinematics.LegModel | None = None) -> RobotState:
     """RobotState from a Measurement: attitude from the quaternion, velocity turned into the heading frame,
     toe positions (relative to each hip-roll joint, torso frame) and foot roll/pitch (heading frame) by
-    forward kinematics of the measured joints (kinematics.leg_fk, kinematics.foot_roll_pitch).
+    forward kinematics of the measured joints (kinematics.legs_fk, both legs in one pass).
 
     pose: the measurement the pose (attitude, heading, toes, feet) is taken from, ControlConfig.pose_lag
     before `meas` (None: meas itself); velocities, joint positions and spring deflections are meas's."""
     pose = meas if pose is None else pose
-    R = rotation_from_quat(pose.quat, xp)
-    roll, pitch, yaw = rpy_from_matrix(R, xp)
-    Rh = yaw_rotation_t(yaw, xp)
+    # the entries of R (rotation_from_quat) that the state needs: rpy_from_matrix's, and the third row
+    r00, _, _, r10, _, _, r20, r21, r22 = _quat_entries(pose.quat)
+    ry = xp.arctan2(xp.stack([r21, r10]), xp.stack([r22, r00]))  # roll, yaw
+    roll, yaw = ry[0], ry[1]
+    pitch = -xp.arcsin(xp.clip(r20, -1.0, 1.0))
     q = leg_joints(meas, xp)
     qp = q if pose is meas else leg_joints(pose, xp)
     qd = xp.concatenate([meas.motor_qd[:, 0:4], meas.joint_qd, meas.motor_qd[:, 4:6]], axis=1)
-    row = R[2]
-    # one leg at a time (side +-1.0): on NumPy, scalar operations cost a fraction of (2,)-array ones
+    toe, foot_rp = kinematics.legs_fk(qp, (r20, r21, r22), xp, model)
     return RobotState(
         rpy=xp.stack([roll, pitch, yaw]),
         gyro=meas.gyro,
-        vel=Rh @ meas.vel,
+        vel=yaw_rotation_t(yaw, xp) @ meas.vel,  # the matrix product (BLAS may fuse its multiply-adds)
         q=q,
         qd=qd,
         spring=meas.joint_q[:, 0],
-        toe=xp.stack([kinematics.leg_fk(qp[0, 0:6], 1, xp, model), kinematics.leg_fk(qp[1, 0:6], -1, xp, model)]),
-        foot_rp=xp.stack([kinematics.foot_roll_pitch(qp[0], 1.0, row, xp, model),
-                          kinematics.foot_roll_pitch(qp[1], -1.0, row, xp, model)]),
+        toe=toe,
+        foot_rp=foot_rp,
     )
 
 
