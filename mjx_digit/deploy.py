@@ -67,11 +67,55 @@ _FIELDS = tuple(MEASUREMENT_SHAPES)
 _SIZES = [int(np.prod(s)) for s in MEASUREMENT_SHAPES.values()]
 _STARTS = np.cumsum([0] + _SIZES)
 _SHAPES = tuple(MEASUREMENT_SHAPES.values())
+# the fields torques() reads: the PD's, and the pose's (state.from_measurement's `pose`: quat, motor_q, joint_q)
+_PD_FIELDS = ("quat", "gyro", "motor_q", "motor_qd", "joint_q")
+_PD_SHAPES = tuple(MEASUREMENT_SHAPES[f] for f in _PD_FIELDS)
+assert _PD_SHAPES == ((4,), (3,), (2, 6), (2, 6), (2, 2)), "_pd_fields' shapes are MEASUREMENT_SHAPES'"
+_F64, _asarray, _isfinite = np.float64, np.asarray, math.isfinite
+
+
+def _upper(v: float, lo: float) -> float:  # np.maximum(v, lo) of finite floats
+    return v if v > lo else lo
+
+
+def _lower(v: float, hi: float) -> float:  # np.minimum(v, hi) of finite floats
+    return v if v < hi else hi
+
+
+def _fields(meas, names=_FIELDS, shapes=_SHAPES) -> list:
+    """The measurement's fields `names` as float64 arrays; a wrong shape raises ValueError naming it."""
+    out = []
+    try:
+        for f, shape in zip(names, shapes):
+            a = _asarray(getattr(meas, f), _F64)
+            if a.shape != shape:
+                raise ValueError(f"measurement.{f}: shape {a.shape}, expected {shape}")
+            out.append(a)
+    except AttributeError as error:
+        raise ValueError(f"measurement: not a state.Measurement ({error})") from None
+    return out
+
+
+def _pd_fields(meas):
+    """_fields(meas, _PD_FIELDS), unrolled (the motor rate's budget is a few microseconds)."""
+    try:
+        quat, gyro, q, qd, joint_q = meas.quat, meas.gyro, meas.motor_q, meas.motor_qd, meas.joint_q
+    except AttributeError:
+        return _fields(meas, _PD_FIELDS, _PD_SHAPES)  # raises
+    quat, gyro, q, qd, joint_q = (_asarray(quat, _F64), _asarray(gyro, _F64), _asarray(q, _F64), _asarray(qd, _F64),
+                                  _asarray(joint_q, _F64))
+    if quat.shape != (4,) or gyro.shape != (3,) or q.shape != (2, 6) or qd.shape != (2, 6) or joint_q.shape != (2, 2):
+        return _fields(meas, _PD_FIELDS, _PD_SHAPES)  # raises naming the field
+    return quat, gyro, q, qd, joint_q
 
 
 def _unflatten(flat) -> Measurement:
     """Measurement views of a flat (42,) float64 array (fields in MEASUREMENT_SHAPES order)."""
-    return Measurement(*(flat[a:b].reshape(shape) for a, b, shape in zip(_STARTS[:-1], _STARTS[1:], _SHAPES)))
+    return Measurement(flat[0:4], flat[4:7], flat[7:10], flat[10:22].reshape(2, 6), flat[22:34].reshape(2, 6),
+                       flat[34:38].reshape(2, 2), flat[38:42].reshape(2, 2))
+
+
+assert tuple(_STARTS) == (0, 4, 7, 10, 22, 34, 38, 42), "_unflatten's slices are MEASUREMENT_SHAPES'"
 
 
 class Controller:
@@ -94,6 +138,7 @@ class Controller:
         self.clip_commands = clip_commands
         (vxl, vxh), (vyl, vyh) = command_range(task, env_cfg, deploy_cfg)
         self._cmd_lo, self._cmd_hi = np.array([vxl, vyl, -np.inf]), np.array([vxh, vyh, np.inf])
+        self._cmd_lo_list, self._cmd_hi_list = self._cmd_lo.tolist(), self._cmd_hi.tolist()
         self.limit = np.tile(np.asarray(MOTOR_TORQUE_LIMIT, np.float64), (2, 1))
         self._damping_kd = np.tile(np.asarray(deploy_cfg.damping_kd, np.float64), (2, 1))
         c = deploy_cfg
@@ -124,31 +169,26 @@ class Controller:
         self.fault = ""  # latched reason of the damping command
         self._jc = None  # gait.JointCommand of the last step
         self._command, self._clipped = np.zeros(3), False
-        self._poses = collections.deque(maxlen=self.pose_lag_calls)  # flat measurements of torques() calls
+        self._poses = collections.deque(maxlen=self.pose_lag_calls)  # (quat, motor_q, joint_q) of torques() calls
 
     # -- the control rate ---------------------------------------------------------------------------
     @staticmethod
     def _flatten(meas):
-        """A measurement's fields as one flat float64 (42,) array; a wrong shape raises ValueError."""
-        try:
-            arrays = [np.asarray(getattr(meas, f), np.float64) for f in _FIELDS]
-        except AttributeError as error:
-            raise ValueError(f"measurement: not a state.Measurement ({error})") from None
-        for f, a, shape in zip(_FIELDS, arrays, _SHAPES):
-            if a.shape != shape:
-                raise ValueError(f"measurement.{f}: shape {a.shape}, expected {shape}")
-        return np.concatenate([a.ravel() for a in arrays])
+        """A measurement's fields as one flat float64 (42,) array (a copy); a wrong shape raises ValueError."""
+        quat, gyro, vel, motor_q, motor_qd, joint_q, joint_qd = _fields(meas)
+        return np.concatenate((quat, gyro, vel, motor_q.ravel(), motor_qd.ravel(), joint_q.ravel(), joint_qd.ravel()))
 
     def _check(self, meas) -> tuple[np.ndarray, str]:
         """The measurement flattened (float64), and "" or why it is unusable. Wrong shapes raise."""
         flat = self._flatten(meas)
-        ok = np.abs(flat) <= self._bound  # False for NaN
+        ok = np.less_equal(np.abs(flat), self._bound)  # False for NaN
         if not ok.all():
             i = int(np.argmin(ok))
             f = int(np.searchsorted(_STARTS, i, side="right")) - 1
             what = "non-finite" if not np.isfinite(flat[i]) else "out of range"
             return flat, f"measurement.{_FIELDS[f]}[{i - _STARTS[f]}] = {flat[i]}: {what}"
-        n = math.sqrt(flat[0] * flat[0] + flat[1] * flat[1] + flat[2] * flat[2] + flat[3] * flat[3])
+        w, x, y, z = flat[0:4].tolist()
+        n = math.sqrt(w * w + x * x + y * y + z * z)
         if abs(n - 1.0) > self.deploy_cfg.quat_norm_tol:
             return flat, f"measurement.quat: norm {n:.4f} is not 1"
         return flat, ""
@@ -157,12 +197,15 @@ class Controller:
         c = np.asarray(command, np.float64)
         if c.shape != (3,):
             raise ValueError(f"command: shape {c.shape}, expected (3,) (v_x^d m/s, v_y^d m/s, phi^d rad)")
-        if not np.isfinite(c).all():
-            return f"command {c.tolist()}: non-finite"
-        if self.clip_commands:
-            clipped = np.minimum(np.maximum(c, self._cmd_lo), self._cmd_hi)
-            self._clipped = bool((clipped != c).any())
-            c = clipped
+        values = c.tolist()
+        if not all(map(math.isfinite, values)):
+            return f"command {values}: non-finite"
+        if self.clip_commands:  # np.minimum(np.maximum(c, lo), hi) in Python floats (np.maximum's rule on ties)
+            clipped = [_lower(_upper(v, lo), hi) for v, lo, hi in zip(values, self._cmd_lo_list, self._cmd_hi_list)]
+            self._clipped = clipped != values
+            c = np.array(clipped)
+        else:
+            c = c.copy()
         self._command = c
         return ""
 
@@ -174,9 +217,12 @@ class Controller:
         why = why or self._command_of(command)
         if not why:
             meas = _unflatten(flat)
-            pose = _unflatten(self._poses[0]) if len(self._poses) == self.pose_lag_calls else None
+            pose = None
+            if len(self._poses) == self.pose_lag_calls:  # quat, motor_q, joint_q of torques()' measurement
+                quat, motor_q, joint_q = self._poses[0]
+                pose = Measurement(quat, meas.gyro, meas.vel, motor_q, meas.motor_qd, joint_q, meas.joint_qd)
             robot = state.from_measurement(meas, xp, pose)
-            if not (np.isfinite(robot.toe).all() and np.isfinite(robot.rpy).all() and np.isfinite(robot.foot_rp).all()):
+            if not all(map(_isfinite, robot.toe.ravel().tolist() + robot.rpy.tolist() + robot.foot_rp.ravel().tolist())):
                 why = "pose measurement (ControlConfig.pose_lag old, from torques()) is non-finite"
             elif abs(robot.rpy[0]) > self.max_tilt or abs(robot.rpy[1]) > self.max_tilt:
                 why = f"fall: torso roll {robot.rpy[0]:.3f}, pitch {robot.rpy[1]:.3f} rad beyond {self.max_tilt}"
@@ -212,11 +258,12 @@ class Controller:
         torso regulation at this measurement's attitude, clipped to the torque limits. Under a fault (or
         before the first step): pure damping -kd qd. Non-finite torques (a garbage measurement between
         control steps) give the damping torques too; the next step latches the fault."""
-        m = measurement
-        self._poses.append(self._flatten(m))  # the pose of a later step (ControlConfig.pose_lag)
+        quat, gyro, q, qd, joint_q = _pd_fields(measurement)
+        # the pose of a later step (ControlConfig.pose_lag): quat, motor_q, joint_q, copied
+        self._poses.append((quat.copy(), q.copy(), joint_q.copy()))
         if self._jc is not None:
-            u = gait.joint_torques(self._jc, m.motor_q, m.motor_qd, m.quat, m.gyro, self.limit, self.ctrl, xp)
-            if np.isfinite(u).all():
+            u = gait.joint_torques(self._jc, q, qd, quat, gyro, self.limit, self.ctrl, xp)
+            if all(map(_isfinite, u.ravel().tolist())):  # np.isfinite(u).all(), a third of its cost
                 return u
-        qd = np.nan_to_num(np.asarray(m.motor_qd, np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+        qd = np.nan_to_num(qd, nan=0.0, posinf=0.0, neginf=0.0)
         return np.minimum(np.maximum(-self._damping_kd * qd, -self.limit), self.limit)
