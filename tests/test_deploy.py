@@ -188,3 +188,41 @@ def test_native_episodes_run_the_deploy_controller(monkeypatch):
     acc, _ = rollout.native_episode(ne.m, ne.env, ne.walker, ne.qpos0, ne.terrain, ne.command)
     n = ne.env.n_control
     assert calls == {"observe": n + 1, "torques": n * ne.env.n_sub}
+
+
+def test_fastnp_gives_numpys_values():
+    """mjx_digit.fastnp's replacements give NumPy's values (and NaN where NumPy does), on the scalars and
+    small arrays the controller passes them."""
+    import itertools
+
+    from mjx_digit import fastnp
+
+    scalars = [np.float64(v) for v in (-2.0, -1.0, -0.0, 0.0, 0.5, 1.0, 3.0, np.nan, np.inf, -np.inf)]
+    for a, b in itertools.product(scalars, [-1.0, 0.0, 1.0, np.float64(0.5), 2, np.nan]):
+        for fast, ref in ((fastnp.maximum, np.maximum), (fastnp.minimum, np.minimum)):
+            got, want = fast(a, b), ref(a, b)
+            assert type(got) is type(want) and np.array_equal(got, want, equal_nan=True), (fast, a, b)
+            assert np.signbit(got) == np.signbit(want), (fast, a, b)
+    for a, (lo, hi) in itertools.product(scalars + [np.array([0.3, -2.0])], [(-1.0, 1.0), (0.0, 2.0)]):
+        np.testing.assert_array_equal(fastnp.clip(a, lo, hi), np.minimum(np.maximum(a, lo), hi))
+    operands = [np.float64(0.5), 0.5, 1, np.int32(1), np.asarray(2.0), np.array([1.0, 2.0]), np.array([[1.0]])]
+    for c, x, y in itertools.product((True, False, np.bool_(True), np.bool_(False)), operands, operands):
+        got, want = fastnp.where(c, x, y), np.where(c, x, y)
+        assert np.shape(got) == want.shape and np.array_equal(got, want), (c, x, y)
+        assert not (isinstance(got, np.ndarray) and got.ndim == 0), (c, x, y)
+    a = np.random.default_rng(0).normal(size=(2, 5))
+    np.testing.assert_array_equal(fastnp.cumsum(a, axis=1), np.cumsum(a, axis=1))
+
+
+def test_legs_fk_is_leg_fk_and_foot_roll_pitch_exactly():
+    from mjx_digit import kinematics
+
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        q = rng.uniform(-0.4, 0.4, size=(2, 8))
+        row = rng.normal(size=3)
+        row /= np.linalg.norm(row)
+        toes, feet = kinematics.legs_fk(q, row, np)
+        for i, side in enumerate((1, -1)):
+            np.testing.assert_array_equal(toes[i], kinematics.leg_fk(q[i, 0:6], side, np))
+            np.testing.assert_array_equal(feet[i], kinematics.foot_roll_pitch(q[i], float(side), row, np))
