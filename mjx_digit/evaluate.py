@@ -24,7 +24,7 @@ import numpy as np
 
 import jax
 
-from mjx_digit import disturbance, evaluation, export, terrain
+from mjx_digit import disturbance, evaluation, export, randomize, terrain
 from mjx_digit.evaluation import BACKENDS, POLICIES, checked_policy, load_policy  # noqa: F401 (the CLI's API)
 from mjx_digit.model import GROUNDS
 
@@ -57,6 +57,9 @@ def add_episode_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ground", choices=GROUNDS, default=None,
                    help="what the terrain is made of (default: the ground the policy was trained on where it "
                         "carries the terrain, else the heightfield; flat ground: the plane)")
+    p.add_argument("--dynamics", default="", type=_dynamics, metavar="KEY=VALUE,...",
+                   help="a fixed shift of the dynamics, keys " + ", ".join(randomize.SPEC_KEYS)
+                        + " (e.g. mass=1.15,friction=0.5,delay_ms=5); default: the model's")
     p.add_argument("--push", action="append", default=[], type=_push, metavar="N,SECONDS,DIRECTION_DEG[,AT_S]",
                    help="a push on the torso (repeatable), e.g. 120,0.1,90,4: 120 N for 0.1 s to the left at 4 s")
 
@@ -107,10 +110,18 @@ def _positive_int(s: str) -> int:
     return v
 
 
+def _dynamics(s: str) -> str:
+    try:
+        randomize.parse_spec(s)
+    except randomize.DynamicsSpecError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return s
+
+
 def scenario(args) -> evaluation.Scenario:
     """The one scenario the command line describes."""
     return evaluation.Scenario(terrain=args.terrain, speed=args.speed, lateral=args.lateral, heading_deg=args.heading_deg,
-                               yaw_rate_deg_s=args.yaw_rate_deg, pushes=tuple(args.push))
+                               yaw_rate_deg_s=args.yaw_rate_deg, pushes=tuple(args.push), dynamics=args.dynamics)
 
 
 def run_episodes(args, log: bool = False) -> evaluation.Result:
@@ -131,6 +142,7 @@ def main(argv=None) -> int:
     out = {"policy": args.policy, "terrain": args.terrain, "backend": args.backend, "episodes": args.episodes,
            "seconds": args.seconds, "seed": args.seed, "speed": args.speed, "lateral": args.lateral,
            "heading_deg": args.heading_deg, "yaw_rate_deg": args.yaw_rate_deg, "push": args.push,
+           "dynamics": args.dynamics,
            "ground": result.ground, "wall_s": round(time.time() - t0, 2), "summary": result.summaries[0]}
     if args.json:
         print(json.dumps(out, allow_nan=False))

@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import disturbance, env as envlib, export, ground, metrics, policy, rollout, terrain
+from mjx_digit import disturbance, env as envlib, export, ground, metrics, policy, randomize, rollout, terrain
 from mjx_digit.config import EnvConfig, EvalConfig, TerrainConfig, control_config
 from mjx_digit.model import GROUNDS, load_mj_model, model_sha256, put_mjx, total_mass
 
@@ -44,11 +44,14 @@ class Scenario:
     heading_deg: float = 0.0  # initial phi^d
     yaw_rate_deg_s: float = 0.0  # phi^d turns at this rate (turning in place: speed 0)
     pushes: tuple = ()  # push specs N,SECONDS,DIRECTION_DEG[,AT_S] (disturbance.py)
+    dynamics: str = ""  # a fixed shift of the dynamics, KEY=VALUE,... (randomize.parse_spec); "": the model's
 
     def check(self) -> "Scenario":
-        """Raises ValueError (terrain) or disturbance.PushSpecError naming a malformed field."""
+        """Raises ValueError (terrain), disturbance.PushSpecError or randomize.DynamicsSpecError naming a
+        malformed field."""
         terrain.from_spec(self.terrain, jax.random.PRNGKey(0), 1)
         disturbance.parse_pushes(self.pushes)
+        randomize.parse_spec(self.dynamics)
         for name in ("lateral", "heading_deg", "yaw_rate_deg_s") + (("speed",) if self.speed is not None else ()):
             if not math.isfinite(getattr(self, name)):
                 raise EvaluationError(f"scenario {name} = {getattr(self, name)} is not finite")
@@ -180,14 +183,30 @@ def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: Terra
     return keys, ters, command, rate, pushes
 
 
+def _member_dynamics(scenarios, episodes: int, m, timestep: float):
+    """Per member (S * E) randomize.Dynamics of the scenarios' dynamics specs (NumPy), or None where every
+    scenario has the model's dynamics (the episodes then run exactly as without)."""
+    if all(not randomize.parse_spec(sc.dynamics) for sc in scenarios):
+        return None
+    one = [randomize.from_spec(sc.dynamics, m.nbody, m.nv, float(m.pair_friction[0, 0]), timestep, envlib.OBS_SCALE_PRIOR)
+           for sc in scenarios]
+    return randomize.Dynamics(*(np.repeat(np.stack(x), episodes, axis=0) for x in zip(*one)))
+
+
+def _pick(dyn, i: int):
+    return None if dyn is None else randomize.Dynamics(*(np.asarray(x)[i] for x in dyn))
+
+
 def _native_job(job):
     """One native episode (top level so that a process pool can run it)."""
-    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, pushes, log = job
+    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, pushes, log, dyn = job
     pol = load_policy(name)
     env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
     m = _with_terrain(_native_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
-    acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log)
+    if dyn is not None:
+        m = randomize.apply_native(m, dyn)
+    acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log, dyn=dyn)
     if logs is not None:
         logs = envlib.StepLog(*(np.stack(x) for x in zip(*logs)))
     return np.asarray(acc, np.float64), logs
@@ -204,6 +223,7 @@ class NativeEpisode(NamedTuple):
     command: np.ndarray
     command_rate: np.ndarray
     pushes: np.ndarray
+    dyn: object = None  # randomize.Dynamics of the scenario's dynamics spec (None: the model's); m carries it
 
 
 def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, noise: float = 0.02,
@@ -217,7 +237,10 @@ def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, 
     env = eval_env(pol, seconds, gnd, noise, fall_height)
     ter = terrain.Terrain(np.int32(ters.family[e]), np.asarray(ters.params[e], np.float32))
     m = _with_terrain(load_mj_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
-    return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e])
+    dyn = _pick(_member_dynamics([sc], 1, m, env.timestep), 0)
+    if dyn is not None:
+        m = randomize.apply_native(m, dyn)
+    return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e], dyn)
 
 
 _MODELS: dict = {}
@@ -264,12 +287,13 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     n = len(command)
     m = _native_model(gnd, tcfg)
+    dyn = _member_dynamics(scenarios, episodes, m, env.timestep)
     if backend == "mjx":
-        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch, min_batch)
+        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch, min_batch, dyn)
     else:
         qpos0 = _start_qpos(env, keys)
         jobs = [(policy_name, seconds, gnd, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
-                 command[i], rate[i], pushes[i], log) for i in range(n)]
+                 command[i], rate[i], pushes[i], log, _pick(dyn, i)) for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:
                 out = pool.map(_native_job, jobs, chunksize=1)
@@ -289,19 +313,19 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
 _COMPILED: dict = {}
 
 
-def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int, min_batch: int):
+def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int, min_batch: int, dyn=None):
     n = len(command)
     # chunks of a power of two (at least min_batch, at most max_batch): a few sizes, so the compiled
     # batches are reused across the calls of a sweep (a bisection: pass its largest call's size as
     # min_batch and every step reuses one compile); the last chunk wraps round to the start
     chunk = min(max_batch, max(min_batch, 1 << (n - 1).bit_length()))
     mx = put_mjx(_native_model(env.ground, env.terrain_cfg))
-    fn_key = (env, chunk, log, pushes.shape[1])
+    fn_key = (env, chunk, log, pushes.shape[1], dyn is not None)
     if fn_key not in _COMPILED:
-        def batch(mx, M, mean, std, offset, keys, ters, command, rate, pushes):
+        def batch(mx, M, mean, std, offset, keys, ters, command, rate, pushes, dyn):
             mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
-            one = lambda m, k, t, c, r, p: envlib.episode(env, m, M, mean, std, offset, k, t, c, r, p, log=log)
-            return jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0))(mxb, keys, ters, command, rate, pushes)
+            one = lambda m, k, t, c, r, p, dy: envlib.episode(env, m, M, mean, std, offset, k, t, c, r, p, log=log, dyn=dy)
+            return jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0, 0))(mxb, keys, ters, command, rate, pushes, dyn)
 
         _COMPILED[fn_key] = jax.jit(batch)
     fn = _COMPILED[fn_key]
@@ -311,7 +335,8 @@ def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max
         idx = np.arange(lo, lo + chunk) % n
         take = lambda x: jnp.asarray(np.asarray(x)[idx])
         out = fn(mx, *(jnp.asarray(a, jnp.float32) for a in w), take(keys),
-                 terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(pushes))
+                 terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(pushes),
+                 None if dyn is None else randomize.Dynamics(*(take(x) for x in dyn)))
         outs.append(jax.device_get(out))
         outs[-1] = jax.tree_util.tree_map(lambda x: np.asarray(x)[: min(chunk, n - lo)], outs[-1])
     cat = lambda *xs: np.concatenate(xs)

@@ -77,3 +77,77 @@ def sample_pushes(key, n: int, cfg: RandomizationConfig):
     direction = jax.random.uniform(k[2], (n,), minval=0.0, maxval=360.0)
     start = jax.random.uniform(k[3], (n,), minval=cfg.push_window[0], maxval=cfg.push_window[1])
     return jnp.stack([force, jnp.full((n,), cfg.push_seconds), direction, start], axis=-1)[:, None, :]
+
+
+# ---------------------------------------------------------------------------------------------------
+# A fixed shift of the dynamics, for evaluation (Scenario.dynamics, `evaluate --dynamics`)
+
+SPEC_KEYS = {  # name: (what, lowest, highest)
+    "mass": ("every body's mass and inertia times this", 0.2, 5.0),
+    "friction": ("the foot-ground sliding friction coefficient (the model: 1.0)", 0.05, 3.0),
+    "strength": ("every leg motor's torque and limit times this", 0.2, 2.0),
+    "damping": ("every joint's damping times this", 0.0, 10.0),
+    "delay_ms": ("the joint command reaches the motors this much later (rounded up to whole 4 ms steps)", 0.0, 8.0),
+    "obs_noise": ("Gaussian noise on each observation, std as a fraction of its spread while walking", 0.0, 2.0),
+}
+
+
+class DynamicsSpecError(ValueError):
+    """A malformed --dynamics spec."""
+
+
+def parse_spec(spec: str) -> dict:
+    """`KEY=VALUE,...` (SPEC_KEYS; "" or "nominal": none) as {key: float}; DynamicsSpecError naming the problem."""
+    out = {}
+    text = spec.strip()
+    if text in ("", "nominal"):
+        return out
+    for item in text.split(","):
+        key, eq, value = item.partition("=")
+        key = key.strip()
+        if not eq or key not in SPEC_KEYS:
+            raise DynamicsSpecError(f"dynamics spec {spec!r}: {item.strip()!r} is not KEY=VALUE with KEY one of "
+                                    f"{', '.join(SPEC_KEYS)}")
+        if key in out:
+            raise DynamicsSpecError(f"dynamics spec {spec!r}: {key} given twice")
+        try:
+            v = float(value)
+        except ValueError:
+            raise DynamicsSpecError(f"dynamics spec {spec!r}: {key}={value.strip()!r} is not a number") from None
+        what, lo, hi = SPEC_KEYS[key]
+        if not lo <= v <= hi:  # False for NaN
+            raise DynamicsSpecError(f"dynamics spec {spec!r}: {key}={v} is outside [{lo}, {hi}] ({what})")
+        out[key] = v
+    return out
+
+
+def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: float, obs_scale) -> Dynamics:
+    """The Dynamics (NumPy) of a spec; keys not given keep the model's value (friction: its `friction`)."""
+    import math
+
+    import numpy as np
+
+    v = parse_spec(spec)
+    steps = int(math.ceil(v.get("delay_ms", 0.0) / (1000.0 * timestep) - 1e-9))
+    return Dynamics(np.full(n_body, v.get("mass", 1.0), np.float32), np.zeros((n_body, 3), np.float32),
+                    np.float32(v.get("friction", friction)), np.full((2, 6), v.get("strength", 1.0), np.float32),
+                    np.full(n_dof, v.get("damping", 1.0), np.float32), np.int32(steps),
+                    (v.get("obs_noise", 0.0) * np.asarray(obs_scale, np.float32)).astype(np.float32))
+
+
+def apply_native(m, dyn: Dynamics):
+    """A copy of native MjModel `m` with the model part of `dyn` (what `apply` does to an mjx.Model)."""
+    import copy
+
+    import numpy as np
+
+    out = copy.copy(m)
+    scale = np.asarray(dyn.mass_scale, np.float64)
+    out.body_mass[:] = m.body_mass * scale
+    out.body_inertia[:] = m.body_inertia * scale[:, None]
+    offset = np.asarray(dyn.com_offset, np.float64).copy()
+    offset[0] = 0.0
+    out.body_ipos[:] = m.body_ipos + offset
+    out.pair_friction[:, 0] = float(dyn.friction)
+    out.dof_damping[:] = m.dof_damping * np.asarray(dyn.damping_scale, np.float64)
+    return out

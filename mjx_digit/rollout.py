@@ -108,7 +108,7 @@ def mjx_init(mx, ix: Indices, qpos0):
 
 def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: terrain.Terrain, command,
                    command_rate=(0.0, 0.0, 0.0), pushes=None, log: bool = False, stop_on_fall: bool = True,
-                   on_step: Callable | None = None):
+                   on_step: Callable | None = None, dyn=None):
     """One episode of `env` (its controller, terminations and metrics) in native MuJoCo, the controller
     being the robot's (deploy.Controller) fed through the adapter state.measurement_from_mujoco: the same
     steps as env.step, over NumPy (float64). Commands are not clipped to the policy's trained range (an
@@ -116,7 +116,10 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     (terrain.set_native_hfield) or be the flat model.
     Returns (metrics.Acc, list of per-step env.StepLog or None). `on_step(data)` is called after every
     control step (e.g. to render a frame); with `stop_on_fall` the episode ends at a fall (its metrics
-    cannot change any more), else it simulates on to the end (videos; the controller damps after a fall)."""
+    cannot change any more), else it simulates on to the end (videos; the controller damps after a fall).
+    dyn: a randomize.Dynamics whose model part `m` carries already (randomize.apply_native); its motor
+    strength, command delay and observation noise act here as in env.step and env.episode (the noise drawn
+    from NumPy's generator seeded by qpos0, so not the MJX episode's draws)."""
     from mjx_digit.deploy import Controller
     from mjx_digit.env import StepLog, fallen
 
@@ -134,6 +137,11 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None
     ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
 
+    strength = None if dyn is None else np.asarray(dyn.strength, np.float64)
+    delay = 0 if dyn is None else int(dyn.delay_steps)
+    noise = None if dyn is None or not np.any(np.asarray(dyn.obs_noise)) else np.asarray(dyn.obs_noise, np.float64)
+    rng = np.random.default_rng(np.frombuffer(np.asarray(qpos0, np.float64).tobytes(), np.uint32)) if noise is not None else None
+    hold = gait.JointCommand(*(np.asarray(x, np.float64) for x in gait.stand_command(ix, StandConfig())))
     boxes = env.ground == "boxes"  # the window of boxes under the feet moves every control step (ground.py)
     if boxes:
         ground.set_native_window(m, ter, ground.start_foot_x(), env.terrain_cfg)
@@ -147,7 +155,11 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     fell = False
     logs = [] if log else None
     for t in range(env.n_control):
+        if noise is not None:  # what the policy sees: noisy observations (env.episode)
+            ctl.obs = ctl.obs + noise * rng.standard_normal(ctl.obs.shape)
+        jc_prev = ctl._jc if ctl._jc is not None else hold
         ctl.motor_command()  # policy, trajectory, IK: the command torques() applies this step
+        jc_new = ctl._jc
         a = ctl.action
         work_abs = work_pos = 0.0
         force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np) if log else None
@@ -155,7 +167,11 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
             ground.set_native_window(m, ter, ground.feet_x(m, d, np), env.terrain_cfg)
         for i in range(n_sub):
             meas = state.measurement_from_mujoco(ix, d)
+            if jc_new is not None:  # a command delay: the motors still hold the previous command (env.step)
+                ctl._jc = jc_prev if i < delay else jc_new
             u = ctl.torques(meas)
+            if strength is not None:
+                u = u * strength
             if stand is not None:
                 u = gait.joint_torques(stand, meas.motor_q, meas.motor_qd, meas.quat, meas.gyro, ix.ctrl_limit, cfg, np)
             p_abs, p_pos = metrics.power(u, meas.motor_qd, np)

@@ -73,3 +73,33 @@ def test_randomised_training_rollouts_survive_without_recompiling():
     for res in (a, b):
         assert not np.any(res.nan) and np.all(res.returns > 0)
     assert not np.allclose(a.returns, b.returns)
+
+
+def test_a_dynamics_shift_acts_alike_in_mjx_and_native():
+    """Scenario.dynamics (evaluate --dynamics): heavier, weaker motors, a 4 ms command delay, lower
+    friction; pi_command on flat ground for 2 s in both simulators: both walk, distances agree, and the
+    shift changed the episode (native: against the nominal one)."""
+    from mjx_digit import evaluation
+
+    pol = "experiments/policies/command.npz"
+    shifted = evaluation.Scenario(dynamics="mass=1.1,strength=0.9,delay_ms=4,friction=0.7")
+    got = {b: evaluation.run(pol, [shifted], 2, 2.0, backend=b) for b in ("mjx", "mujoco")}
+    for b, r in got.items():
+        assert (r.episodes["success"] == 1).all(), b
+    np.testing.assert_allclose(got["mjx"].episodes["distance_m"], got["mujoco"].episodes["distance_m"], atol=0.1)
+    nominal = evaluation.run(pol, [evaluation.Scenario(dynamics="nominal")], 2, 2.0, backend="mujoco")
+    plain = evaluation.run(pol, [evaluation.Scenario()], 2, 2.0, backend="mujoco")
+    np.testing.assert_array_equal(nominal.episodes["distance_m"], plain.episodes["distance_m"])
+    assert not np.allclose(got["mujoco"].episodes["cot"], plain.episodes["cot"])
+
+
+def test_dynamics_specs_are_checked():
+    import pytest
+
+    for spec, message in (("mass", "KEY=VALUE"), ("weight=2", "KEY=VALUE"), ("mass=x", "not a number"),
+                          ("mass=nan", "outside"), ("delay_ms=20", "outside"), ("mass=1,mass=2", "twice")):
+        with pytest.raises(randomize.DynamicsSpecError, match=message):
+            randomize.parse_spec(spec)
+    d = randomize.from_spec("mass=1.15,friction=0.5,delay_ms=5", 3, 4, 1.0, 0.004, np.ones(12))
+    assert int(d.delay_steps) == 2 and float(d.friction) == 0.5 and np.allclose(d.mass_scale, 1.15)
+    assert randomize.from_spec("delay_ms=4", 3, 4, 1.0, 0.004, np.ones(12)).delay_steps == 1

@@ -83,7 +83,8 @@ def test_evaluate_cli_mjx_stdout_is_only_json():
                                   ["--push", "120,0.1"], ["--push", "120,0,90"], ["--push", "-5,0.1,90"], ["--push", "a,b,c"],
                                   ["--speed", "nan"], ["--terrain", "slope:90"], ["--ground", "sand"],
                                   ["--terrain", "sine:0.05,1.0", "--ground", "boxes", "--seconds", "0.1"],
-                                  ["--terrain", "slope:5", "--ground", "flat", "--seconds", "0.1"]])
+                                  ["--terrain", "slope:5", "--ground", "flat", "--seconds", "0.1"],
+                                  ["--dynamics", "mass=9"], ["--dynamics", "weight=1"]])
 def test_evaluate_cli_rejects_bad_input(argv):
     r = _cli(*argv)
     assert r.returncode == 2
