@@ -1,0 +1,82 @@
+"""Issue 15's last target row: the policies under dynamics they were not trained on (mass +-15 %, foot
+friction 0.5-1.2, +5 ms command delay), each policy on its own terrains, against the nominal dynamics.
+
+    python experiments/robustness.py                    # native MuJoCo, 16 episodes of 20 s per cell
+    python experiments/robustness.py --quick            # 4 episodes of 5 s: a CPU look
+    python experiments/robustness.py --backend both     # MJX beside native
+
+Writes experiments/results/robustness[-quick]/ (or --out): results.json, results.csv (one row per policy x
+terrain x dynamics x backend: the evaluation summary) and robustness.png (success per dynamics shift).
+All dynamics of one policy and terrain are one `evaluation.run` call (one MJX compile).
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "robustness"
+SHIFTS = {  # label: evaluate --dynamics spec (randomize.parse_spec)
+    "nominal": "",
+    "mass -15%": "mass=0.85",
+    "mass +15%": "mass=1.15",
+    "friction 0.5": "friction=0.5",
+    "friction 1.2": "friction=1.2",
+    "delay +5 ms": "delay_ms=5",
+    "all worst": "mass=1.15,friction=0.5,delay_ms=5",
+}
+TERRAINS = {"slope": ("slope:13", "slope:-13", "varying:10,-10,5,-5"), "stair": ("stairs:0.4,0.085", "stairs:0.4,-0.085"),
+            "command": ("flat",)}
+
+
+def main(argv=None) -> int:
+    p = common.parser(NAME, __doc__)
+    p.add_argument("--policies", default="slope,stair,command", help="comma list of slope, stair, command")
+    args = p.parse_args(argv)
+    tasks = [t.strip() for t in args.policies.split(",") if t.strip()]
+    bad = [t for t in tasks if t not in TERRAINS]
+    if bad or not tasks:
+        common.fail(f"--policies: unknown {bad or 'empty'}; expected a comma list of {', '.join(TERRAINS)}")
+    episodes, seconds = (4, 5.0) if args.quick else (16, 20.0)
+    from mjx_digit import evaluation
+
+    out = common.out_dir(args, NAME)
+    rows = []
+    for task in tasks:
+        for ter in TERRAINS[task]:
+            scenarios = [evaluation.Scenario(terrain=ter, dynamics=spec) for spec in SHIFTS.values()]
+            for backend in common.backends(args):
+                res = evaluation.run(common.POLICY[task], scenarios, episodes, seconds, backend=backend, seed=args.seed,
+                                     workers=args.workers)
+                for label, summary in zip(SHIFTS, res.summaries):
+                    rows.append(common.summary_row(summary, policy=task, terrain=ter, dynamics=label,
+                                                   spec=SHIFTS[label], backend=backend, ground=res.ground))
+                print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {s['success_rate']:.2f}"
+                                                              for label, s in zip(SHIFTS, res.summaries)), flush=True)
+    common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows})
+    common.write_csv(out / "results.csv", rows)
+    fig, ax = common.figure(figsize=(9, 4))
+    labels = list(SHIFTS)
+    groups = sorted({(r["policy"], r["terrain"], r["backend"]) for r in rows}, key=str)
+    width = 0.8 / max(1, len(groups))
+    for g, key in enumerate(groups):
+        vals = [next(r["success_rate"] for r in rows if (r["policy"], r["terrain"], r["backend"]) == key and r["dynamics"] == lab)
+                for lab in labels]
+        ax.bar(np.arange(len(labels)) + g * width, vals, width, label=f"{key[0]} {key[1]} ({key[2]})")
+    ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=20)
+    ax.set_ylabel(f"success ({episodes} x {seconds:g} s)")
+    ax.set_ylim(0, 1.05)
+    ax.axhline(0.8, color="k", lw=0.8, ls="--")
+    ax.legend(fontsize=7, ncol=2)
+    common.save_figure(fig, out / "robustness.png")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
