@@ -8,7 +8,8 @@ TEST_TIMEOUT ?= 900
 ARGS         ?=
 
 .PHONY: install test bench-physics train sweep figures video clean \
-	slope-sweep velocity cot limits pushes report slope-sweep-quick velocity-quick cot-quick limits-quick pushes-quick report-quick
+	slope-sweep velocity cot limits pushes robustness report slope-sweep-quick velocity-quick cot-quick limits-quick \
+	pushes-quick robustness-quick report-quick bench-throughput
 
 install: $(STAMP)
 
@@ -91,6 +92,8 @@ pushes: $(STAMP)
 	$(PY) experiments/pushes.py recovery $(EXP_ARGS)
 	$(PY) experiments/pushes.py portrait $(EXP_ARGS)
 	$(PY) experiments/pushes.py stair-actions $(EXP_ARGS)
+robustness: $(STAMP)
+	$(PY) experiments/robustness.py $(EXP_ARGS)
 report: slope-sweep velocity cot limits pushes
 	$(PY) experiments/report.py
 slope-sweep-quick: $(STAMP)
@@ -105,8 +108,14 @@ pushes-quick: $(STAMP)
 	$(PY) experiments/pushes.py recovery $(QUICK_ARGS)
 	$(PY) experiments/pushes.py portrait $(QUICK_ARGS)
 	$(PY) experiments/pushes.py stair-actions $(QUICK_ARGS)
+robustness-quick: $(STAMP)
+	$(PY) experiments/robustness.py $(QUICK_ARGS)
 report-quick: slope-sweep-quick velocity-quick cot-quick limits-quick pushes-quick
 	$(PY) experiments/report.py
+
+# issue 14's throughput figures (a GPU job; see experiments/bench_throughput.py for CPU-sized options)
+bench-throughput: $(STAMP)
+	$(PY) experiments/bench_throughput.py $(ARGS)
 
 clean:
 	rm -rf .jax_cache .pytest_cache build *.egg-info

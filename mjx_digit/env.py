@@ -385,9 +385,11 @@ def export_fields(env: Env, offset) -> dict:
     return export.controller_fields(env.ctrl, offset)
 
 
-def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = ""):
+def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = "",
+              randomization: RandomizationConfig = RandomizationConfig()):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
-    episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's."""
+    episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's;
+    randomization: the dynamics randomisation of the rollouts (randomize.py; off by default)."""
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
@@ -397,7 +399,7 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
     if not episode_seconds > 0:
         raise ValueError(f"episode_seconds must be > 0, got {episode_seconds}")
     env_cfg = dataclasses.replace(env_cfg, episode_seconds=episode_seconds)
-    env = Env(task, env=env_cfg, ground=ground)
+    env = Env(task, env=env_cfg, ground=ground, randomization=randomization)
     if env.ground == "flat" and task != "command":
         raise ValueError(f"the {task} task's terrains need a ground that carries them (hfield or boxes), not a plane")
     M0 = policy.hand_tuned(task, env.ctrl)
@@ -409,6 +411,7 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
         "episode_seconds": env_cfg.episode_seconds,
         "step_seconds": env.ctrl.control_dt,
         "normalizer_prior": {"count": NORMALIZER_PRIOR_COUNT, "mean": mean0, "std": OBS_SCALE_PRIOR},
-        "config": {"control": env.ctrl, "env": env_cfg, "terrain": env.terrain_cfg, "ground": env.ground},
+        "config": {"control": env.ctrl, "env": env_cfg, "terrain": env.terrain_cfg, "ground": env.ground,
+                   "randomization": env.randomization},
     }
     return make_rollout_fn(env, offset), M0, policy.mask(task), extra_info

@@ -25,7 +25,7 @@ import jax
 import numpy as np
 
 from mjx_digit import ars
-from mjx_digit.config import PRESETS, ARSConfig
+from mjx_digit.config import PRESETS, ARSConfig, RandomizationConfig
 from mjx_digit.policy import TASKS, offset_with_bias
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
 ENV_TIMING_KEYS = ("episode_seconds", "step_seconds")  # extra_info values that override the preset
@@ -262,6 +262,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--ground", choices=("flat", "hfield", "boxes"),
                         help="the ground the terrains are made of (default: the task's: command a plane, "
                              "slope and stair the box ground; see mjx_digit/ground.py)")
+    parser.add_argument("--randomize", action="store_true",
+                        help="dynamics randomisation of the rollouts (masses, friction, motor strength, damping, "
+                             "command delay, observation noise, pushes; config.RandomizationConfig)")
     parser.add_argument("--compile-cache", default=os.environ.get("MJX_DIGIT_COMPILE_CACHE", DEFAULT_COMPILE_CACHE),
                         help="directory of JAX's persistent compilation cache (a second launch of the same "
                              "configuration does not recompile); '' turns it off (default: "
@@ -297,7 +300,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds,
-                                                     **({"ground": args.ground} if args.ground else {}))
+                                                     **({"ground": args.ground} if args.ground else {}),
+                                                     **({"randomization": RandomizationConfig(enabled=True)}
+                                                        if args.randomize else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     missing = [key for key in EXPORT_KEYS if key not in extra_info]
