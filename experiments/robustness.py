@@ -6,7 +6,8 @@ friction 0.5-1.2, +5 ms command delay), each policy on its own terrains, against
     python experiments/robustness.py --backend both     # MJX beside native
 
 Writes experiments/results/robustness[-quick]/ (or --out): results.json, results.csv (one row per policy x
-terrain x dynamics x backend: the evaluation summary) and robustness.png (success per dynamics shift).
+terrain x dynamics x backend: the evaluation summary and `walked_rate`, the share of episodes without a fall
+that covered a quarter of v_x^d T at least) and robustness.png (walked share per dynamics shift).
 All dynamics of one policy and terrain are one `evaluation.run` call (one MJX compile).
 """
 
@@ -21,6 +22,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 NAME = "robustness"
+MIN_PROGRESS_FRAC = 0.25  # an episode walked: no fall and at least this share of v_x^d T along the heading (limits.py's rule)
 SHIFTS = {  # label: evaluate --dynamics spec (randomize.parse_spec)
     "nominal": "",
     "mass -15%": "mass=0.85",
@@ -53,11 +55,13 @@ def main(argv=None) -> int:
             for backend in common.backends(args):
                 res = evaluation.run(common.POLICY[task], scenarios, episodes, seconds, backend=backend, seed=args.seed,
                                      workers=args.workers)
-                for label, summary in zip(SHIFTS, res.summaries):
-                    rows.append(common.summary_row(summary, policy=task, terrain=ter, dynamics=label,
-                                                   spec=SHIFTS[label], backend=backend, ground=res.ground))
-                print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {s['success_rate']:.2f}"
-                                                              for label, s in zip(SHIFTS, res.summaries)), flush=True)
+                v = evaluation.default_speed(task)
+                walked = (res.episodes["success"] > 0.5) & (res.episodes["distance_m"] >= MIN_PROGRESS_FRAC * v * seconds)
+                for i, (label, summary) in enumerate(zip(SHIFTS, res.summaries)):
+                    rows.append(common.summary_row(summary, policy=task, terrain=ter, dynamics=label, spec=SHIFTS[label],
+                                                   backend=backend, ground=res.ground, walked_rate=float(walked[i].mean())))
+                print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(SHIFTS, walked)),
+                      flush=True)
     common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows})
     common.write_csv(out / "results.csv", rows)
     fig, ax = common.figure(figsize=(9, 4))
@@ -65,11 +69,11 @@ def main(argv=None) -> int:
     groups = sorted({(r["policy"], r["terrain"], r["backend"]) for r in rows}, key=str)
     width = 0.8 / max(1, len(groups))
     for g, key in enumerate(groups):
-        vals = [next(r["success_rate"] for r in rows if (r["policy"], r["terrain"], r["backend"]) == key and r["dynamics"] == lab)
+        vals = [next(r["walked_rate"] for r in rows if (r["policy"], r["terrain"], r["backend"]) == key and r["dynamics"] == lab)
                 for lab in labels]
         ax.bar(np.arange(len(labels)) + g * width, vals, width, label=f"{key[0]} {key[1]} ({key[2]})")
     ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=20)
-    ax.set_ylabel(f"success ({episodes} x {seconds:g} s)")
+    ax.set_ylabel(f"walked ({episodes} x {seconds:g} s)")
     ax.set_ylim(0, 1.05)
     ax.axhline(0.8, color="k", lw=0.8, ls="--")
     ax.legend(fontsize=7, ncol=2)

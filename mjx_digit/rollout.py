@@ -179,6 +179,8 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
             d.xfrc_applied[ix.torso_body, 0:3] = disturbance.force(pushes, t * cfg.control_dt + i * dt, robot.rpy[2], np)
             d.ctrl[ix.actuator] = u
             mujoco.mj_step(m, d)
+        if jc_new is not None:
+            ctl._jc = jc_new  # the next step's previous command
         # native MuJoCo resets the state itself when the acceleration blows up: count that as NaN too
         nan = not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
             d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0

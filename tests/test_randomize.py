@@ -82,10 +82,11 @@ def test_a_dynamics_shift_acts_alike_in_mjx_and_native():
     from mjx_digit import evaluation
 
     pol = "experiments/policies/command.npz"
-    shifted = evaluation.Scenario(dynamics="mass=1.1,strength=0.9,delay_ms=4,friction=0.7")
+    shifted = evaluation.Scenario(dynamics="mass=1.1,strength=0.9,delay_ms=6,friction=0.7")  # 2 steps: a whole control step late
     got = {b: evaluation.run(pol, [shifted], 2, 2.0, backend=b) for b in ("mjx", "mujoco")}
     for b, r in got.items():
         assert (r.episodes["success"] == 1).all(), b
+        assert (r.episodes["distance_m"] > 0.3).all(), (b, r.episodes["distance_m"])  # walking, not standing
     np.testing.assert_allclose(got["mjx"].episodes["distance_m"], got["mujoco"].episodes["distance_m"], atol=0.1)
     nominal = evaluation.run(pol, [evaluation.Scenario(dynamics="nominal")], 2, 2.0, backend="mujoco")
     plain = evaluation.run(pol, [evaluation.Scenario()], 2, 2.0, backend="mujoco")
