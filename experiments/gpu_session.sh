@@ -14,6 +14,8 @@
 #   bash experiments/gpu_session.sh section5 sweeps   # Section V (README "Section V"), MJX and native side by
 #   bash experiments/gpu_session.sh section5 pushes   # side: the sweeps and CoT; the pushes (native); the
 #   bash experiments/gpu_session.sh section5 limits   # limits (BACKEND=mjx|mujoco|both, STEPS)
+#   bash experiments/gpu_session.sh time-to-policy   # issue 14: launch -> usable pi_slope, cache cold/warm
+#                                                # (TASK, DIRECTIONS, EPISODES, MINUTES)
 #   bash experiments/gpu_session.sh throughput   # issue 14: native 16-process, ARS iterations (box ground
 #                                                # vs the heightfield baseline), bare mjx.step per ground
 #                                                # (STAGES=native,ars,bare; ARS="slope:boxes:256:8 ...")
@@ -111,6 +113,11 @@ case "$stage" in
     ${PYTHON:-python3} -c 'import sys, numpy as np; a, b = (np.load(p)["M"] for p in sys.argv[1:]);
 print("M identical" if np.array_equal(a, b) else f"M differs by up to {abs(a - b).max():.3g}")' \
       "$runs/slope_a/policy.npz" "$runs/slope_b/policy.npz" | tee -a "$OUT/same_seed.txt"
+    ;;
+  time-to-policy)
+    # launch -> exported policy with >= 90 % unperturbed survival, compile cache cold then warm (issue 14)
+    python3 experiments/time_to_policy.py --task "${TASK:-slope}" --directions "${DIRECTIONS:-64}" --episodes "${EPISODES:-8}" \
+      --max-minutes "${MINUTES:-3}" --out "$OUT/time_to_policy.json" 2>&1 | grep -v -i warp | tail -5
     ;;
   throughput)
     # every figure one JSON line in $OUT/throughput.jsonl as soon as it is measured (a call cut short keeps them)

@@ -1,0 +1,136 @@
+"""Launch to a usable policy (issue 14): wall-clock from `python -m mjx_digit.train` starting to the first
+exported policy whose unperturbed survival on the task's training set reaches --target, with JAX's
+persistent compilation cache cold (an empty cache directory) and then warm (the same configuration
+launched again). Prints one JSON object and writes it to --out.
+
+    python experiments/time_to_policy.py --task slope --directions 64 --episodes 8 --max-minutes 3   # a GPU
+    python experiments/time_to_policy.py --task slope --preset smoke --iterations 2 --eval-episodes 4 --eval-seconds 1  # a CPU look
+
+The trainer checkpoints (and so exports `policy.npz`) after every iteration; this script copies each
+export out as it appears, stamped with its time since launch. After the run it evaluates the copies in
+order (evaluation.run, MJX, `--eval-episodes` episodes of `--eval-seconds` on `train:TASK`, no
+perturbation); the first that survives `--target` of them gives the cold figure. The warm launch (same
+seed and configuration, a new run directory) must export the same matrices (checked) and its figure is the
+time at which it exported that same iteration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def launch(args, run_dir: pathlib.Path, cache: pathlib.Path, snaps: pathlib.Path) -> tuple[list, float]:
+    """Run the trainer; returns ([(seconds since launch, iteration, snapshot path)], total seconds)."""
+    cmd = [sys.executable, "-m", "mjx_digit.train", "--task", args.task, "--run-dir", str(run_dir), "--seed", str(args.seed),
+           "--checkpoint-every", "1", "--compile-cache", str(cache), "--iterations", str(args.iterations)]
+    if args.preset:
+        cmd += ["--preset", args.preset]
+    if args.directions:
+        cmd += ["--directions", str(args.directions), "--top", str(args.top or max(1, args.directions // 2))]
+    if args.episodes:
+        cmd += ["--episodes-per-direction", str(args.episodes)]
+    if args.max_minutes:
+        cmd += ["--max-minutes", str(args.max_minutes)]
+    if args.ground:
+        cmd += ["--ground", args.ground]
+    snaps.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    policy, metrics = run_dir / "policy.npz", run_dir / "metrics.csv"
+    out, last = [], None
+    log = []
+    while True:
+        alive = proc.poll() is None
+        if policy.exists():
+            stamp = policy.stat().st_mtime_ns
+            if stamp != last:
+                last = stamp
+                elapsed = time.perf_counter() - t0
+                rows = metrics.read_text().strip().splitlines()[1:] if metrics.exists() else []
+                dst = snaps / f"policy_{len(out):04d}.npz"
+                try:
+                    shutil.copyfile(policy, dst)
+                    out.append((elapsed, len(rows), str(dst)))
+                except OSError:
+                    last = None  # being replaced: next poll
+        if not alive:
+            break
+        time.sleep(0.2)
+    log = proc.stdout.read()
+    if proc.returncode != 0:
+        raise SystemExit(f"error: training failed (exit {proc.returncode}):\n{log[-3000:]}")
+    return out, time.perf_counter() - t0
+
+
+def survival(path: str, args) -> float:
+    from mjx_digit import evaluation
+
+    res = evaluation.run(path, [evaluation.Scenario(terrain=f"train:{args.task}")], args.eval_episodes, args.eval_seconds,
+                         backend="mjx", seed=1)
+    return float(res.summaries[0]["success_rate"])
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--task", default="slope", choices=("slope", "stair", "command"))
+    p.add_argument("--preset", default=None)
+    p.add_argument("--directions", type=int)
+    p.add_argument("--top", type=int)
+    p.add_argument("--episodes", type=int, help="episodes per direction")
+    p.add_argument("--iterations", type=int, default=300)
+    p.add_argument("--max-minutes", type=float, default=None)
+    p.add_argument("--ground", default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--target", type=float, default=0.9)
+    p.add_argument("--eval-episodes", type=int, default=256)
+    p.add_argument("--eval-seconds", type=float, default=7.5)
+    p.add_argument("--no-warm", action="store_true", help="skip the second launch")
+    p.add_argument("--out", type=pathlib.Path, default=None)
+    args = p.parse_args(argv)
+    work = pathlib.Path(tempfile.mkdtemp(prefix="ttp-"))
+    cache = work / "jax_cache"
+    result = {"task": args.task, "directions": args.directions, "episodes_per_direction": args.episodes, "seed": args.seed,
+              "target": args.target, "eval_episodes": args.eval_episodes, "eval_seconds": args.eval_seconds}
+    cold, total = launch(args, work / "cold", cache, work / "snaps_cold")
+    result["cold_total_s"] = round(total, 1)
+    first = None
+    evaluated = []
+    for elapsed, iteration, path in cold:
+        rate = survival(path, args)
+        evaluated.append({"s": round(elapsed, 1), "iteration": iteration, "survival": rate})
+        if rate >= args.target:
+            first = (elapsed, iteration, path)
+            break
+    result["cold_exports"] = evaluated
+    result["time_to_policy_cold_s"] = None if first is None else round(first[0], 1)
+    if first is not None and not args.no_warm:
+        warm, total = launch(args, work / "warm", cache, work / "snaps_warm")
+        result["warm_total_s"] = round(total, 1)
+        same = [w for w in warm if w[1] == first[1]]
+        if same:
+            a, b = np.load(first[2]), np.load(same[0][2])
+            result["warm_same_matrix"] = bool(np.array_equal(a["M"], b["M"]))
+            result["time_to_policy_warm_s"] = round(same[0][0], 1)
+    text = json.dumps(result)
+    print(text)
+    if args.out:
+        tmp = args.out.with_suffix(".tmp")
+        tmp.write_text(text + "\n")
+        os.replace(tmp, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
