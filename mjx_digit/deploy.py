@@ -72,6 +72,9 @@ _PD_FIELDS = ("quat", "gyro", "motor_q", "motor_qd", "joint_q")
 _PD_SHAPES = tuple(MEASUREMENT_SHAPES[f] for f in _PD_FIELDS)
 assert _PD_SHAPES == ((4,), (3,), (2, 6), (2, 6), (2, 2)), "_pd_fields' shapes are MEASUREMENT_SHAPES'"
 _F64, _asarray, _isfinite = np.float64, np.asarray, math.isfinite
+_F64_DTYPES = (np.dtype(np.float64),) * len(_FIELDS)
+_ALL_OK = np.ones(sum(_SIZES), bool).tobytes()  # the bytes of a (42,) all-True bool array
+_new_tuple = tuple.__new__
 
 
 def _upper(v: float, lo: float) -> float:  # np.maximum(v, lo) of finite floats
@@ -98,6 +101,14 @@ def _fields(meas, names=_FIELDS, shapes=_SHAPES) -> list:
 
 def _pd_fields(meas):
     """_fields(meas, _PD_FIELDS), unrolled (the motor rate's budget is a few microseconds)."""
+    if meas.__class__ is Measurement:  # the usual case, float64 arrays of the right shapes: as they are
+        quat, gyro, _, q, qd, joint_q, _ = meas
+        try:
+            if (quat.shape, gyro.shape, q.shape, qd.shape, joint_q.shape) == _PD_SHAPES and \
+                    (quat.dtype, gyro.dtype, q.dtype, qd.dtype, joint_q.dtype) == _F64_DTYPES[:5]:
+                return quat, gyro, q, qd, joint_q
+        except AttributeError:  # not arrays: converted below
+            pass
     try:
         quat, gyro, q, qd, joint_q = meas.quat, meas.gyro, meas.motor_q, meas.motor_qd, meas.joint_q
     except AttributeError:
@@ -109,13 +120,7 @@ def _pd_fields(meas):
     return quat, gyro, q, qd, joint_q
 
 
-def _unflatten(flat) -> Measurement:
-    """Measurement views of a flat (42,) float64 array (fields in MEASUREMENT_SHAPES order)."""
-    return Measurement(flat[0:4], flat[4:7], flat[7:10], flat[10:22].reshape(2, 6), flat[22:34].reshape(2, 6),
-                       flat[34:38].reshape(2, 2), flat[38:42].reshape(2, 2))
-
-
-assert tuple(_STARTS) == (0, 4, 7, 10, 22, 34, 38, 42), "_unflatten's slices are MEASUREMENT_SHAPES'"
+assert tuple(_STARTS) == (0, 4, 7, 10, 22, 34, 38, 42), "_check's slices are MEASUREMENT_SHAPES'"
 
 
 class Controller:
@@ -174,24 +179,39 @@ class Controller:
     # -- the control rate ---------------------------------------------------------------------------
     @staticmethod
     def _flatten(meas):
-        """A measurement's fields as one flat float64 (42,) array (a copy); a wrong shape raises ValueError."""
-        quat, gyro, vel, motor_q, motor_qd, joint_q, joint_qd = _fields(meas)
-        return np.concatenate((quat, gyro, vel, motor_q.ravel(), motor_qd.ravel(), joint_q.ravel(), joint_qd.ravel()))
+        """A measurement's fields as one flat float64 (42,) array (a copy), and the fields as float64 arrays
+        (the measurement's own where they are); a wrong shape raises ValueError."""
+        if meas.__class__ is Measurement:  # the usual case, float64 arrays of the right shapes: no conversions
+            quat, gyro, vel, motor_q, motor_qd, joint_q, joint_qd = meas
+            try:
+                if (quat.shape, gyro.shape, vel.shape, motor_q.shape, motor_qd.shape, joint_q.shape, joint_qd.shape) == _SHAPES \
+                        and (quat.dtype, gyro.dtype, vel.dtype, motor_q.dtype, motor_qd.dtype, joint_q.dtype,
+                             joint_qd.dtype) == _F64_DTYPES:
+                    return np.concatenate((quat, gyro, vel, motor_q.ravel(), motor_qd.ravel(), joint_q.ravel(),
+                                           joint_qd.ravel())), meas
+            except AttributeError:  # not arrays: converted below
+                pass
+        fields = quat, gyro, vel, motor_q, motor_qd, joint_q, joint_qd = _fields(meas)
+        return np.concatenate((quat, gyro, vel, motor_q.ravel(), motor_qd.ravel(), joint_q.ravel(), joint_qd.ravel())), fields
 
-    def _check(self, meas) -> tuple[np.ndarray, str]:
-        """The measurement flattened (float64), and "" or why it is unusable. Wrong shapes raise."""
-        flat = self._flatten(meas)
+    def _check(self, meas) -> tuple[np.ndarray, Measurement, str]:
+        """The measurement flattened (float64, a copy), a Measurement of it, and "" or why it is unusable.
+        Wrong shapes raise. The Measurement's fields that outlive the step (the state's gyro and spring, the
+        torso regulation's quat and gyro) are views of the copy; the others, read during the step only,
+        the measurement's own (float64) arrays."""
+        flat, f = self._flatten(meas)
+        meas = _new_tuple(Measurement, (flat[0:4], flat[4:7], f[2], f[3], f[4], flat[34:38].reshape(2, 2), f[6]))
         ok = np.less_equal(np.abs(flat), self._bound)  # False for NaN
-        if not ok.all():
+        if ok.tobytes() != _ALL_OK:  # not ok.all(), a tenth of its cost
             i = int(np.argmin(ok))
             f = int(np.searchsorted(_STARTS, i, side="right")) - 1
             what = "non-finite" if not np.isfinite(flat[i]) else "out of range"
-            return flat, f"measurement.{_FIELDS[f]}[{i - _STARTS[f]}] = {flat[i]}: {what}"
-        w, x, y, z = flat[0:4].tolist()
+            return flat, meas, f"measurement.{_FIELDS[f]}[{i - _STARTS[f]}] = {flat[i]}: {what}"
+        w, x, y, z = f[0].tolist()  # the quat's values
         n = math.sqrt(w * w + x * x + y * y + z * z)
         if abs(n - 1.0) > self.deploy_cfg.quat_norm_tol:
-            return flat, f"measurement.quat: norm {n:.4f} is not 1"
-        return flat, ""
+            return flat, meas, f"measurement.quat: norm {n:.4f} is not 1"
+        return flat, meas, ""
 
     def _command_of(self, command) -> str:
         c = np.asarray(command, np.float64)
@@ -213,19 +233,19 @@ class Controller:
         """Phase, contact, support plane and the policy's observation from a measurement and the command
         (v_x^d m/s, v_y^d m/s in the heading frame, phi^d rad). Returns "" or the latched fault's reason.
         `step` is observe + motor_command."""
-        flat, why = self._check(measurement)
+        _, meas, why = self._check(measurement)
         why = why or self._command_of(command)
         if not why:
-            meas = _unflatten(flat)
             pose = None
             if len(self._poses) == self.pose_lag_calls:  # quat, motor_q, joint_q of torques()' measurement
                 quat, motor_q, joint_q = self._poses[0]
                 pose = Measurement(quat, meas.gyro, meas.vel, motor_q, meas.motor_qd, joint_q, meas.joint_qd)
             robot = state.from_measurement(meas, xp, pose)
-            if not all(map(_isfinite, robot.toe.ravel().tolist() + robot.rpy.tolist() + robot.foot_rp.ravel().tolist())):
+            rpy = robot.rpy.tolist()
+            if not all(map(_isfinite, robot.toe.ravel().tolist() + rpy + robot.foot_rp.ravel().tolist())):
                 why = "pose measurement (ControlConfig.pose_lag old, from torques()) is non-finite"
-            elif abs(robot.rpy[0]) > self.max_tilt or abs(robot.rpy[1]) > self.max_tilt:
-                why = f"fall: torso roll {robot.rpy[0]:.3f}, pitch {robot.rpy[1]:.3f} rad beyond {self.max_tilt}"
+            elif abs(rpy[0]) > self.max_tilt or abs(rpy[1]) > self.max_tilt:
+                why = f"fall: torso roll {rpy[0]:.3f}, pitch {rpy[1]:.3f} rad beyond {self.max_tilt}"
         if why and not self.fault:
             self.fault = why
         if self.fault:

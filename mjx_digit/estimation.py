@@ -9,8 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from mjx_digit.config import SIDE_SIGN, ControlConfig
+from mjx_digit.kinematics import components
 
 _NEG_SIDE = -np.asarray(SIDE_SIGN)  # -side of each leg: + on a loaded foot's deflection
+_NEG_SIDE_0, _NEG_SIDE_1 = _NEG_SIDE.tolist()
 
 
 def foot_force(spring, cfg: ControlConfig, xp):
@@ -21,12 +23,21 @@ def foot_force(spring, cfg: ControlConfig, xp):
     F = k_shin * deflection / lever, with the lever calibrated by standing (ControlConfig.contact_lever).
     A loaded left shin deflects negatively, a loaded right one positively (mirrored joints).
     """
-    return xp.maximum(xp.asarray(_NEG_SIDE) * spring, 0.0) * cfg.shin_stiffness / cfg.contact_lever
+    return xp.stack(foot_forces(spring, cfg, xp))
+
+
+def foot_forces(spring, cfg: ControlConfig, xp):
+    """foot_force as a tuple of the two legs' forces: per leg, the operations of the (2,) array expression
+    (on Python floats on NumPy: kinematics.components)."""
+    s, k, lever = components(spring), cfg.shin_stiffness, cfg.contact_lever
+    return xp.maximum(_NEG_SIDE_0 * s[0], 0.0) * k / lever, xp.maximum(_NEG_SIDE_1 * s[1], 0.0) * k / lever
 
 
 def detect_contact(contact, force, cfg: ControlConfig, xp):
-    """Stance/swing state with hysteresis: on above `contact_on`, off below `contact_off`."""
-    return xp.where(contact, force > cfg.contact_off, force > cfg.contact_on)
+    """Stance/swing state with hysteresis: on above `contact_on`, off below `contact_off`. force: (2,) or
+    foot_forces' tuple."""
+    c, f, on, off = components(contact), components(force), cfg.contact_on, cfg.contact_off
+    return xp.stack([xp.where(c[0], f[0] > off, f[0] > on), xp.where(c[1], f[1] > off, f[1] > on)])  # per leg
 
 
 def track_support_plane(plane_acc, foot_rp, stance, in_contact, cfg: ControlConfig, xp):
@@ -36,6 +47,7 @@ def track_support_plane(plane_acc, foot_rp, stance, in_contact, cfg: ControlConf
     frame (forward kinematics: R_wf = R_wb R_bf) is the terrain's. This filters them while the stance
     foot is in contact; `gait.py` latches the result once per step (at each phase reset).
     """
-    rp = xp.where(stance == 0, foot_rp[0], foot_rp[1])
+    rp = components(xp.where(stance == 0, foot_rp[0], foot_rp[1]))
     a = cfg.control_dt / (cfg.plane_filter_tau + cfg.control_dt)
-    return xp.where(in_contact, plane_acc + a * (rp - plane_acc), plane_acc)
+    p = components(plane_acc)  # plane_acc + a * (rp - plane_acc), per component
+    return xp.where(in_contact, xp.stack([p[0] + a * (rp[0] - p[0]), p[1] + a * (rp[1] - p[1])]), plane_acc)

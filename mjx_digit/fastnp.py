@@ -9,19 +9,28 @@ kinematics.py, trajectory.py, policy.py, state.py); only the namespace differs.
   propagating). `maximum`, `minimum` likewise (np.maximum on two scalars: 0.5 us).
 - `where` with a scalar condition and operands of one shape: the operand picked, without np.where's type
   promotion (np.where: 1.3 us); a scalar or 0-d operand as a NumPy scalar (np.where would give a 0-d
-  array, whose every later operation costs 0.25 us, against 0.03 us for a NumPy scalar's).
+  array, whose every later operation costs 0.25 us, against 0.03 us for a NumPy scalar's), two Python
+  bools as the Python bool.
 - `broadcast_to`: the array itself when it has the shape already (np.broadcast_to: 8 us).
 - `cumsum`: `np.add.accumulate` (the same sums; np.cumsum's dispatch costs 1 us more).
+- Python floats stay Python floats (the shared code takes the components of float64 arrays as Python floats,
+  kinematics.components: their arithmetic costs a third of NumPy scalars'): `cos`, `sin`, `sqrt` of a Python
+  float are math's (the same values as NumPy's on this platform: sqrt is correctly rounded, and NumPy's
+  float64 cos and sin are libm's; tests/test_deploy.py checks it; NumPy's where math raises, at inf or a
+  negative sqrt), `arctan2`, `arcsin` NumPy's (SVML: not libm's values) as a Python float; `maximum`,
+  `minimum`, `clip` give a Python float for a Python float, a NumPy float64 for a NumPy float64.
 """
 
 from __future__ import annotations
 
 import builtins as _builtins
+import math as _math
 
 import numpy as _np
 from numpy import *  # noqa: F401,F403  (the namespace: everything else is NumPy's own)
 
-__all__ = [name for name in dir(_np) if not name.startswith("_")] + ["stack", "clip", "maximum", "minimum", "broadcast_to", "where", "cumsum"]  # noqa: PLE0604
+__all__ = [name for name in dir(_np) if not name.startswith("_")] + [  # noqa: PLE0604
+    "stack", "clip", "maximum", "minimum", "broadcast_to", "where", "cumsum", "cos", "sin", "sqrt", "arctan2", "arcsin"]
 
 _ndarray, _float64, _add = _np.ndarray, _np.float64, _np.add
 
@@ -51,24 +60,80 @@ def _smin(a, b):
 
 
 def maximum(a, b):
-    """np.maximum; on a NumPy float64 scalar and a scalar, on Python floats (0.1 us, against 0.5 us)."""
-    if a.__class__ is _float64 and b.__class__ in _SCALAR:
+    """np.maximum; on a float (Python or NumPy float64, which it returns) and a scalar, on Python floats
+    (0.1 us, against 0.5 us)."""
+    c = a.__class__
+    if c is _float and b.__class__ in _SCALAR:
+        return _float(_smax(a, b))
+    if c is _float64 and b.__class__ in _SCALAR:
         return _float64(_smax(a, b))
     return _np_maximum(a, b)
 
 
 def minimum(a, b):
-    """np.minimum; on a NumPy float64 scalar and a scalar, on Python floats."""
-    if a.__class__ is _float64 and b.__class__ in _SCALAR:
+    """np.minimum; on a float and a scalar, on Python floats (as maximum)."""
+    c = a.__class__
+    if c is _float and b.__class__ in _SCALAR:
+        return _float(_smin(a, b))
+    if c is _float64 and b.__class__ in _SCALAR:
         return _float64(_smin(a, b))
     return _np_minimum(a, b)
 
 
 def clip(a, a_min, a_max):
-    """np.clip, as min(max(a, a_min), a_max)."""
-    if a.__class__ is _float64 and a_min.__class__ in _SCALAR and a_max.__class__ in _SCALAR:
-        return _float64(_smin(_smax(a, a_min), a_max))
+    """np.clip, as min(max(a, a_min), a_max); on a float and scalar bounds, on Python floats (as maximum)."""
+    c = a.__class__
+    if (c is _float or c is _float64) and a_min.__class__ in _SCALAR and a_max.__class__ in _SCALAR:
+        return c(_smin(_smax(a, a_min), a_max))
     return _np_minimum(_np_maximum(a, a_min), a_max)
+
+
+_np_cos, _np_sin, _np_sqrt, _np_arctan2, _np_arcsin = _np.cos, _np.sin, _np.sqrt, _np.arctan2, _np.arcsin
+_mcos, _msin, _msqrt = _math.cos, _math.sin, _math.sqrt
+
+
+def cos(x):
+    """np.cos; of a Python float, math.cos (a Python float of the same value)."""
+    if x.__class__ is _float:
+        try:
+            return _mcos(x)
+        except ValueError:  # +-inf: NumPy's NaN (and its warning)
+            return _float(_np_cos(x))
+    return _np_cos(x)
+
+
+def sin(x):
+    """np.sin; of a Python float, math.sin (as cos)."""
+    if x.__class__ is _float:
+        try:
+            return _msin(x)
+        except ValueError:
+            return _float(_np_sin(x))
+    return _np_sin(x)
+
+
+def sqrt(x):
+    """np.sqrt; of a Python float, math.sqrt (correctly rounded, as NumPy's; NumPy's NaN for x < 0)."""
+    if x.__class__ is _float:
+        try:
+            return _msqrt(x)
+        except ValueError:
+            return _float(_np_sqrt(x))
+    return _np_sqrt(x)
+
+
+def arctan2(y, x):
+    """np.arctan2; of two Python floats, its value as a Python float."""
+    if y.__class__ is _float and x.__class__ is _float:
+        return _float(_np_arctan2(y, x))
+    return _np_arctan2(y, x)
+
+
+def arcsin(x):
+    """np.arcsin; of a Python float, its value as a Python float."""
+    if x.__class__ is _float:
+        return _float(_np_arcsin(x))
+    return _np_arcsin(x)
 
 
 def broadcast_to(a, shape):
@@ -96,11 +161,13 @@ def _shape(a):
 
 
 def where(condition, x, y):
-    """np.where; with a scalar condition and x, y of one shape, the one picked (an array as it is; a Python
-    scalar, a NumPy scalar or a 0-d array as a NumPy scalar)."""
+    """np.where; with a scalar condition and x, y of one shape, the one picked (an array as it is; two Python
+    bools as they are; another Python scalar, a NumPy scalar or a 0-d array as a NumPy scalar)."""
     c = condition.__class__
     if c is _np.bool_ or c is _bool:
         xc, yc = x.__class__, y.__class__
+        if xc is _bool and yc is _bool:  # Python bools: the one picked, as it is
+            return x if condition else y
         if xc is _ndarray and yc is _ndarray:
             if x.shape == y.shape:
                 out = x if condition else y

@@ -39,7 +39,9 @@ class JointCommand(NamedTuple):
 
 
 def _side(swing, xp):
-    """+1 if the left leg swings, -1 if the right one does."""
+    """+1 if the left leg swings, -1 if the right one does (a Python float for a concrete NumPy swing)."""
+    if isinstance(swing, _CONCRETE):
+        return 1.0 if int(swing) == 0 else -1.0
     return xp.where(swing == 0, 1.0, -1.0)
 
 
@@ -55,9 +57,11 @@ def _pick(rows, i):
 
 
 def _by_leg(swing, a, b, xp):
-    """(2, ...) rows: `a` on the swing leg (swing: 0 left, 1 right), `b` on the other."""
+    """(2, ...) rows: `a` on the swing leg (swing: 0 left, 1 right), `b` on the other; a, b: arrays or
+    lists of scalars (one xp.asarray of both on a concrete swing)."""
     if isinstance(swing, _CONCRETE):
-        return xp.stack([a, b] if int(swing) == 0 else [b, a])
+        return xp.asarray([a, b] if int(swing) == 0 else [b, a])
+    a, b = xp.stack(a), xp.stack(b)
     is_swing = xp.stack([swing == 0, swing == 1]).reshape((2,) + (1,) * xp.ndim(a))
     return xp.where(is_swing, a, b)
 
@@ -74,7 +78,7 @@ def _tables(cfg: ControlConfig):
     out = {"kp": np.stack([np.stack([sw_kp, st_kp]), np.stack([st_kp, sw_kp])]),
            "kd": np.stack([np.stack([sw_kd, st_kd]), np.stack([st_kd, sw_kd])]),
            "stance": np.array([[0.0, 1.0], [1.0, 0.0]]),
-           "mirror": np.stack([np.ones(policy.OBS_DIM, np.float32), policy.MIRROR])}
+           "mirror": np.stack([np.ones(policy.OBS_DIM), policy.MIRROR.astype(np.float64)])}  # +-1: exact in any float
     for a in out.values():
         a.setflags(write=False)
     return out
@@ -123,8 +127,9 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
     """Filters, contact, support plane, and the phase: tau advances at the step frequency and resets at
     the end of each step or on a premature touchdown of the swing foot (tau > touchdown_min_phase)."""
     a = cfg.control_dt / (cfg.velocity_filter_tau + cfg.control_dt)
-    vel = gs.vel + a * (robot.vel - gs.vel)
-    force = estimation.foot_force(robot.spring, cfg, xp)
+    v, rv = kinematics.components(gs.vel), kinematics.components(robot.vel)  # gs.vel + a * (robot.vel - gs.vel)
+    vel = xp.stack([v[0] + a * (rv[0] - v[0]), v[1] + a * (rv[1] - v[1]), v[2] + a * (rv[2] - v[2])])
+    force = estimation.foot_forces(robot.spring, cfg, xp)  # foot_force's components
     contact = estimation.detect_contact(gs.contact, force, cfg, xp)
     stance = 1 - gs.swing
     plane_acc = estimation.track_support_plane(gs.plane_acc, robot.foot_rp, stance, _pick(contact, stance), cfg, xp)
@@ -174,24 +179,26 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     """The joint-level command for an action (left-equivalent): swing leg on the trajectory through IK
     with ankle regulation; stance leg holding its length, torso regulation on its hip."""
     side = _side(gs.swing, xp)  # S_f of the paper is -side
-    psi_m = robot.rpy[0] * side  # mirrored roll and support-plane roll
-    gamma_m = gs.plane[0] * side
+    # the components (Python floats on NumPy: kinematics.components) of the scalars the chains read
+    rpy, plane, a = kinematics.components(robot.rpy), kinematics.components(gs.plane), kinematics.components(action)
+    psi_m = rpy[0] * side  # mirrored roll and support-plane roll
+    gamma_m = plane[0] * side
 
     # swing leg: trajectory -> IK -> joint targets, ankle regulation from the measured hips
-    land = trajectory.landing_point(action, cfg, xp)
-    target = trajectory.swing_point(gs.tau, gs.start, land, cfg, xp)
-    hip_yaw = -action[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
-    hr, hp, knee = kinematics.leg_ik_parts(target[0], target[1], target[2], hip_yaw, 1, xp)
-    q_sw = _pick(robot.q, gs.swing)  # measured swing-leg joints (side's own; times side: left-equivalent)
-    tr, tp = ankle_targets(q_sw[0] * side, q_sw[2] * side, psi_m, robot.rpy[1], gamma_m, gs.plane[1], cfg)
-    swing_q = xp.stack([hr * side, hip_yaw * side, hp * side, knee * side, tp * side, tr * side])
+    land = trajectory.landing_parts(a, cfg, xp)
+    tx, ty, tz = trajectory.swing_parts(gs.tau, gs.start, land, cfg, xp)
+    hip_yaw = -a[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
+    hr, hp, knee = kinematics.leg_ik_parts(tx, ty, tz, hip_yaw, 1, xp)
+    q_sw = kinematics.components(_pick(robot.q, gs.swing))  # measured swing-leg joints (side's own; times side: left-equivalent)
+    tr, tp = ankle_targets(q_sw[0] * side, q_sw[2] * side, psi_m, rpy[1], gamma_m, plane[1], cfg)
+    swing_q = [hr * side, hip_yaw * side, hp * side, knee * side, tp * side, tr * side]
 
     # stance leg: knee holds the leg length at the current toe x, y; hip yaw returns to 0
-    toe_st = _pick(robot.toe, 1 - gs.swing)  # mirrored (left-equivalent): y times -side
-    z_st = cfg.nominal_toe[2] + action[4]
-    knee_st = kinematics.leg_ik_parts(toe_st[0], toe_st[1] * -side, z_st, 0.0 * hip_yaw, 1, xp)[2]
+    toe_st = kinematics.components(_pick(robot.toe, 1 - gs.swing))  # mirrored (left-equivalent): y times -side
+    z_st = cfg.nominal_toe[2] + a[4]
+    knee_st = kinematics.leg_knee(toe_st[0], toe_st[1] * -side, z_st, 0.0 * hip_yaw, 1, xp)  # leg_ik_parts' knee
     zero = 0.0 * knee_st
-    stance_q = xp.stack([zero, zero, zero, knee_st * -side, zero, zero])
+    stance_q = [zero, zero, zero, knee_st * -side, zero, zero]
 
     tables = _tables(cfg)
     q_target = _by_leg(gs.swing, swing_q, stance_q, xp)
@@ -221,10 +228,14 @@ def stand_command(ix: Indices, cfg: StandConfig) -> JointCommand:
 
 def roll_pitch_from_quat(quat, xp):
     """Torso roll and pitch from the free joint's quaternion (w, x, y, z), for the fast loop."""
-    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    q = kinematics.components(quat)
+    w, x, y, z = q[0], q[1], q[2], q[3]
     roll = xp.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     pitch = xp.arcsin(xp.clip(2.0 * (w * y - z * x), -1.0, 1.0))
     return roll, pitch
+
+
+_SIGN_L, _SIGN_R = SIDE_SIGN
 
 
 def torso_regulation(stance, quat, gyro, cfg: ControlConfig, xp):
@@ -237,12 +248,15 @@ def torso_regulation(stance, quat, gyro, cfg: ControlConfig, xp):
     velocity (body frame). The torques go to the hip roll of either leg, and to the hip pitch with the right
     leg mirrored (a positive left hip-pitch torque pitches the torso back); every other entry is 0."""
     psi, theta = roll_pitch_from_quat(quat, xp)
-    u_hr = cfg.torso_kp[0] * (0.0 - psi) + cfg.torso_kd[0] * (0.0 - gyro[0])
-    u_hp = cfg.torso_kp[1] * (0.0 - theta) + cfg.torso_kd[1] * (0.0 - gyro[1])
+    g, st = kinematics.components(gyro), kinematics.components(stance)
+    (kp_r, kp_p), (kd_r, kd_p) = cfg.torso_kp, cfg.torso_kd
+    u_hr = kp_r * (0.0 - psi) + kd_r * (0.0 - g[0])
+    u_hp = kp_p * (0.0 - theta) + kd_p * (0.0 - g[1])
     zero = 0.0 * u_hr
+    s0, s1 = st[0], st[1]
     # one array of the twelve scalars (xp.asarray of nested lists: a single call in NumPy and JAX alike)
-    return xp.asarray([[s * u_hr, zero, s * (-sign * u_hp), zero, zero, zero]
-                       for s, sign in ((stance[0], SIDE_SIGN[0]), (stance[1], SIDE_SIGN[1]))])
+    return xp.asarray([[s0 * u_hr, zero, s0 * (-_SIGN_L * u_hp), zero, zero, zero],
+                       [s1 * u_hr, zero, s1 * (-_SIGN_R * u_hp), zero, zero, zero]])
 
 
 def joint_torques(jc: JointCommand, q, qd, quat, gyro, limit, cfg: ControlConfig, xp):

@@ -107,6 +107,30 @@ def _model(model: LegModel | None) -> LegModel:
     return default_model() if model is None else model
 
 
+_F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)
+
+
+def components(a):
+    """`a` to index along its leading axes: a 1-D or 2-D float64 (or float32) NumPy array as (nested lists
+    of) Python floats (tolist: the same values; a Python float's arithmetic costs a third of a NumPy
+    scalar's, and indexing a list a fifth of indexing an array), anything else (JAX arrays, traced or not;
+    NumPy arrays of another dtype or rank) as it is. The controller's scalar chains take their inputs through
+    it. (A float32 array's values go on in double precision, as NumPy computes them with any float64
+    operand: a NumPy float32 scalar with a Python float would stay float32.)"""
+    if a.__class__ is np.ndarray and (a.dtype is _F64 or a.dtype is _F32) and 0 < a.ndim <= 2:
+        return a.tolist()
+    return a
+
+
+def scalar(x):
+    """A NumPy float64 scalar or 0-d float64 array as a Python float (of the same value), anything else as
+    it is (see components)."""
+    c = x.__class__
+    if c is np.float64 or (c is np.ndarray and x.dtype is _F64 and x.ndim == 0):
+        return float(x)
+    return x
+
+
 def _check_side(side) -> None:
     if isinstance(side, (int, float)) and side not in (1, -1):
         raise ValueError(f"side must be +1 (left) or -1 (right), got {side!r}")
@@ -282,17 +306,21 @@ def legs_fk(q, torso_row, xp=np, model: LegModel | None = None):
     """Both legs at once: toe positions (2, 3) (leg_fk of the measured shin and tarsus) and foot roll and
     pitch (2, 2) (foot_roll_pitch) for q (2, 8), rows left/right, columns model.LEG_JOINTS (each side's own
     joints); torso_row: (3,) as for foot_roll_pitch. One pass: the cosines and sines of both legs' joints
-    in four ufunc calls, then each leg's chains on scalars, one arctan2 for both feet's roll. The values
-    are leg_fk's and foot_roll_pitch's exactly."""
+    in two ufunc calls, then each leg's chains on scalars (Python floats on NumPy: components), one arctan2
+    for both feet's roll. The values are leg_fk's and foot_roll_pitch's exactly."""
     m = _model(model)
     _, axis_ref, legs_axis = _angle_coefs(m)
-    ct, st, cf, sf = _fk_trig(q, legs_axis, axis_ref, xp)
+    t = q * xp.asarray(legs_axis) - xp.asarray(axis_ref)  # _fk_trig's, on the components from here on
+    ct, st, tc = components(xp.cos(t)), components(xp.sin(t)), components(t)
+    # each foot's sagittal angle: the sagittal joints' and the toe pitch's angles added in order (the cumsum)
+    sag = [r[2] + r[3] + r[4] + r[5] + r[6] for r in (tc[0], tc[1])]
+    cf, sf = [xp.cos(a) for a in sag], [xp.sin(a) for a in sag]
     left, right = (ct[0], st[0]), (ct[1], st[1])
     # xp.asarray of nested lists of scalars: one call (xp.stack of stacks: three)
     toes = xp.asarray([_toe_point(*left, 1.0, m), _toe_point(*right, -1.0, m)])
     l0, l1, l2 = _foot_row(*left, cf[0], sf[0], 1.0, torso_row)
     r0, r1, r2 = _foot_row(*right, cf[1], sf[1], -1.0, torso_row)
-    roll = xp.arctan2(xp.asarray([l1, -r1]), xp.asarray([l2, r2]))  # side * r1
+    roll = components(xp.arctan2(xp.asarray([l1, -r1]), xp.asarray([l2, r2])))  # side * r1
     return toes, xp.asarray([[roll[0], -xp.arcsin(xp.clip(l0, -1.0, 1.0))], [roll[1], -xp.arcsin(xp.clip(r0, -1.0, 1.0))]])
 
 
@@ -300,12 +328,14 @@ def _components(a, n: int):
     """The n components along the last axis: scalars of a 1-D array (a[..., i] would give 0-d arrays, whose
     every later operation costs about ten times a NumPy scalar's), arrays (...) of a batch."""
     if a.ndim == 1:
-        return tuple(a[i] for i in range(n))
+        c = components(a)
+        return tuple(c[i] for i in range(n))
     return tuple(a[..., i] for i in range(n))
 
 
-def _sagittal(px, py, pz, hip_yaw, side, m: LegModel, xp):
-    """sagittal_target on the target's components (scalars or arrays of one batch shape)."""
+def _yawed(px, py, pz, hip_yaw, side, m: LegModel, xp):
+    """The first part of _sagittal: (p_y mirrored, X, w_y, w_z), the yawed leg's reach X along x and the
+    roll plane's (w_y, w_z) (scalars or arrays of one batch shape)."""
     py = side * py
     theta = m.yaw_axis * (side * hip_yaw)
     ox, oy, oz = m.yaw_offset
@@ -314,9 +344,15 @@ def _sagittal(px, py, pz, hip_yaw, side, m: LegModel, xp):
     wy = oy + big_x * xp.sin(theta)
     # Rolling keeps the distance to the roll axis: |(w_y, w_z)| = |(p_y, p_z)|, with the foot below the hip.
     wz = -xp.sqrt(xp.maximum(py * py + pz * pz - wy * wy, 0.0))
+    return py, big_x, wy, wz
+
+
+def _sagittal(px, py, pz, hip_yaw, side, m: LegModel, xp):
+    """sagittal_target on the target's components (scalars or arrays of one batch shape)."""
+    py, big_x, wy, wz = _yawed(px, py, pz, hip_yaw, side, m, xp)
     # The roll turns (w_y, w_z) onto (p_y, p_z).
     roll = m.roll_axis * xp.arctan2(wy * pz - wz * py, wy * py + wz * pz)
-    return side * roll, big_x - m.pitch_offset[0], wz - oz - m.pitch_offset[1]
+    return side * roll, big_x - m.pitch_offset[0], wz - m.yaw_offset[2] - m.pitch_offset[1]
 
 
 def sagittal_target(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):
@@ -338,11 +374,16 @@ def reduced_ik(x_s, z_s, xp=np, model: LegModel | None = None):
     knee = f(L), hip_pitch = g(L) - s_p * beta, f and g the fitted polynomials (see the module docstring).
     """
     m = _model(model)
-    lo, hi = m.length_range
-    length = xp.clip(xp.sqrt(x_s * x_s + z_s * z_s), lo, hi)
-    u = (length - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+    u = _length_u(x_s, z_s, m, xp)
     beta = xp.arctan2(x_s, -z_s)
     return _horner(m.pitch_poly, u) - m.sagittal_axes[0] * beta, _horner(m.knee_poly, u)
+
+
+def _length_u(x_s, z_s, m: LegModel, xp):
+    """The fit's variable u = (L - L_mid) / L_half of the virtual leg length L (clipped to the fitted range)."""
+    lo, hi = m.length_range
+    length = xp.clip(xp.sqrt(x_s * x_s + z_s * z_s), lo, hi)
+    return (length - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
 
 
 def leg_ik_parts(px, py, pz, hip_yaw, side=1, xp=np, model: LegModel | None = None):
@@ -352,6 +393,15 @@ def leg_ik_parts(px, py, pz, hip_yaw, side=1, xp=np, model: LegModel | None = No
     roll, x_s, z_s = _sagittal(px, py, pz, hip_yaw, side, m, xp)
     pitch, knee = reduced_ik(x_s, z_s, xp, m)
     return roll, side * pitch, side * knee
+
+
+def leg_knee(px, py, pz, hip_yaw, side=1, xp=np, model: LegModel | None = None):
+    """leg_ik_parts' knee alone (the knee sets the leg's length), exactly its value, without the hip roll
+    and pitch (and their two arctan2s)."""
+    m = _model(model)
+    _, big_x, _, wz = _yawed(px, py, pz, hip_yaw, side, m, xp)
+    x_s, z_s = big_x - m.pitch_offset[0], wz - m.yaw_offset[2] - m.pitch_offset[1]  # _sagittal's
+    return side * _horner(m.knee_poly, _length_u(x_s, z_s, m, xp))
 
 
 def leg_ik(target, hip_yaw, side=1, xp=np, model: LegModel | None = None):

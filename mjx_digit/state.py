@@ -78,12 +78,13 @@ def yaw_rotation_t(yaw, xp):
     c, s = xp.cos(yaw), xp.sin(yaw)
     z = 0.0 * c
     o = z + 1.0
-    return xp.stack([xp.stack([c, s, z]), xp.stack([-s, c, z]), xp.stack([z, z, o])])
+    return xp.asarray([[c, s, z], [-s, c, z], [z, z, o]])  # one call in NumPy and JAX alike
 
 
 def _quat_entries(quat):
     """The nine entries R_ij (row-major) of the rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    q = kinematics.components(quat)
+    w, x, y, z = q[0], q[1], q[2], q[3]
     return (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
             2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
             2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
@@ -112,7 +113,7 @@ def from_measurement(meas: Measurement, xp, pose: Measurement | None = None,
     # the entries of R (rotation_from_quat) that the state needs: rpy_from_matrix's, and the third row
     r00, _, _, r10, _, _, r20, r21, r22 = _quat_entries(pose.quat)
     ry = xp.arctan2(xp.stack([r21, r10]), xp.stack([r22, r00]))  # roll, yaw
-    roll, yaw = ry[0], ry[1]
+    roll, yaw = kinematics.components(ry)[0:2]
     pitch = -xp.arcsin(xp.clip(r20, -1.0, 1.0))
     q = leg_joints(meas, xp)
     qp = q if pose is meas else leg_joints(pose, xp)

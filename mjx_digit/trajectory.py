@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 from mjx_digit.config import ControlConfig
+from mjx_digit.kinematics import components, scalar
 
 
 def mirror(p, side, xp):
@@ -24,9 +25,15 @@ def landing_point(action, cfg: ControlConfig, xp):
     The ellipse's centre is the nominal toe position shifted by (x', y', z'); its major axis, of length
     l (step length), is turned by varphi about the vertical; the foot lands at its front end.
     """
-    ell, phi, dx, dy, dz = action[0], action[1], action[2], action[3], action[4]
+    return xp.stack(landing_parts(action, cfg, xp))
+
+
+def landing_parts(action, cfg: ControlConfig, xp):
+    """landing_point as its three components (x, y, z)."""
+    a = components(action)
+    ell, phi, dx, dy, dz = a[0], a[1], a[2], a[3], a[4]
     x0, y0, z0 = cfg.nominal_toe
-    return xp.stack([x0 + dx + 0.5 * ell * xp.cos(phi), y0 + dy + 0.5 * ell * xp.sin(phi), z0 + dz])
+    return x0 + dx + 0.5 * ell * xp.cos(phi), y0 + dy + 0.5 * ell * xp.sin(phi), z0 + dz
 
 
 def swing_point(tau, start, land, cfg: ControlConfig, xp):
@@ -37,6 +44,15 @@ def swing_point(tau, start, land, cfg: ControlConfig, xp):
     x = x' - (l/2) cos(pi tau), z = z' + h sin(pi tau); starting from the measured lift-off point
     instead avoids a jump of the target when the previous step ended early (premature touchdown).
     """
+    return xp.stack(swing_parts(tau, start, land, cfg, xp))
+
+
+def swing_parts(tau, start, land, cfg: ControlConfig, xp):
+    """swing_point as its three components (x, y, z); start and land: (3,) arrays or their components
+    (the operations of the (3,) array expression, per component)."""
+    tau = scalar(tau)
     b = 0.5 * (1.0 - xp.cos(math.pi * tau))
     lift = cfg.swing_height * xp.sin(math.pi * tau)
-    return start + (land - start) * b + xp.stack([0.0 * lift, 0.0 * lift, lift])
+    s, e = components(start), components(land)
+    return (s[0] + (e[0] - s[0]) * b + 0.0 * lift, s[1] + (e[1] - s[1]) * b + 0.0 * lift,
+            s[2] + (e[2] - s[2]) * b + lift)

@@ -214,6 +214,58 @@ def test_fastnp_gives_numpys_values():
     np.testing.assert_array_equal(fastnp.cumsum(a, axis=1), np.cumsum(a, axis=1))
 
 
+def test_fastnp_keeps_python_floats_with_numpys_values():
+    """On Python floats (kinematics.components' scalars) fastnp's cos, sin, sqrt, arctan2, arcsin, clip,
+    maximum, minimum give Python floats of NumPy's values (NaN where NumPy gives NaN, no exception)."""
+    import itertools
+    import math
+    import warnings
+
+    from mjx_digit import fastnp
+
+    values = [-2.0, -1.0, -0.0, 0.0, 0.3, 1.0, 3.0, 1e300, math.nan, math.inf, -math.inf]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for x in values:
+            for fast, ref in ((fastnp.cos, np.cos), (fastnp.sin, np.sin), (fastnp.sqrt, np.sqrt), (fastnp.arcsin, np.arcsin)):
+                got, want = fast(x), ref(np.float64(x))
+                assert type(got) is float and np.array_equal(got, want, equal_nan=True), (fast, x)
+            got = fastnp.clip(x, -1.0, 1.0)
+            assert type(got) is float and np.array_equal(got, np.clip(np.float64(x), -1.0, 1.0), equal_nan=True), x
+        for y, x in itertools.product(values, values):
+            got = fastnp.arctan2(y, x)
+            assert type(got) is float and np.array_equal(got, np.arctan2(y, x), equal_nan=True), (y, x)
+            for fast, ref in ((fastnp.maximum, np.maximum), (fastnp.minimum, np.minimum)):
+                got = fast(y, x)
+                assert type(got) is float and np.array_equal(got, ref(y, x), equal_nan=True), (fast, y, x)
+                assert np.signbit(got) == np.signbit(ref(y, x)), (fast, y, x)
+    assert fastnp.where(np.bool_(True), True, False) is True and fastnp.where(False, True, False) is False
+    # math's cos, sin, sqrt are NumPy's float64 ones on this platform (libm; arcsin and arctan2 are not)
+    x = np.random.default_rng(2).uniform(-4.0, 4.0, 20_000)
+    for npf, mf in ((np.cos, math.cos), (np.sin, math.sin), (np.sqrt, math.sqrt)):
+        a = np.abs(x) if mf is math.sqrt else x
+        assert np.array_equal(npf(a), [mf(v) for v in a.tolist()]), npf
+
+
+def test_components_and_the_knee_alone():
+    import jax.numpy as jnp
+
+    from mjx_digit import fastnp, kinematics
+
+    a = np.array([[0.1, 0.2], [0.3, 0.4]])
+    assert kinematics.components(a) == [[0.1, 0.2], [0.3, 0.4]] and kinematics.components(a[0]) == [0.1, 0.2]
+    assert kinematics.components(a.astype(np.float32)) == [[np.float32(v) for v in r] for r in a.tolist()]
+    for other in (a.astype(np.int32), np.zeros((2, 2, 2)), np.asarray(0.5), jnp.asarray(a), [0.1]):
+        assert kinematics.components(other) is other
+    assert type(kinematics.scalar(np.float64(0.5))) is float and type(kinematics.scalar(np.asarray(0.5))) is float
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        x, y, z, yaw = rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.12), rng.uniform(-0.96, -0.7), rng.uniform(-0.3, 0.3)
+        for side in (1, -1):
+            assert kinematics.leg_knee(x, y, z, yaw, side, fastnp) == kinematics.leg_ik_parts(x, y, z, yaw, side, fastnp)[2]
+            assert kinematics.leg_knee(x, y, z, yaw, side, np) == kinematics.leg_ik_parts(np.float64(x), y, z, yaw, side, np)[2]
+
+
 def test_legs_fk_is_leg_fk_and_foot_roll_pitch_exactly():
     from mjx_digit import kinematics
 
