@@ -32,6 +32,10 @@ from mjx_digit.config import (PRESETS, ControlConfig, EnvConfig, EvalConfig, Ran
 from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_mjx
 
 TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
+# fold_in data of the keys of observation noise and of the rollouts' dynamics draws: fold_in(key, d) equals
+# split(key, n)[d] for d < n, so a small d would repeat a key already in use (the step's command key, the
+# rollout's episode key: split(key)[1])
+OBS_NOISE_STREAM, DYNAMICS_STREAM = 0x0B5E_0001, 0x0D1A_0001
 CONTROLLERS = ("walk", "stand")
 
 
@@ -295,7 +299,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
         live = ~s.done
         obs = s.obs
         if dyn is not None:
-            obs = obs + dyn.obs_noise * jax.random.normal(jax.random.fold_in(s.key, 1), obs.shape)
+            obs = obs + dyn.obs_noise * jax.random.normal(jax.random.fold_in(s.key, OBS_NOISE_STREAM), obs.shape)
         a = policy.act(M, obs, mean, std, offset, env.ctrl, jnp)
         w = live.astype(jnp.float32)
         s2 = step(env, mx, s, a)
@@ -346,7 +350,7 @@ def make_rollout_fn(env: Env, offset):
         keys = jnp.concatenate([keys, keys])
         mx_b, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
         if rnd.enabled:  # every pair of antithetic members its own dynamics and push (randomize.py)
-            k_dyn, k_push = jax.random.split(jax.random.fold_in(key, 1))
+            k_dyn, k_push = jax.random.split(jax.random.fold_in(key, DYNAMICS_STREAM))
             dyn = randomize.sample(k_dyn, half, rnd, mx.nbody, mx.nv, OBS_SCALE_PRIOR)
             pushes = randomize.sample_pushes(k_push, half, rnd)
             dyn, pushes = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), (dyn, pushes))

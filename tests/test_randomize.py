@@ -104,3 +104,12 @@ def test_dynamics_specs_are_checked():
     d = randomize.from_spec("mass=1.15,friction=0.5,delay_ms=5", 3, 4, 1.0, 0.004, np.ones(12))
     assert int(d.delay_steps) == 2 and float(d.friction) == 0.5 and np.allclose(d.mass_scale, 1.15)
     assert randomize.from_spec("delay_ms=4", 3, 4, 1.0, 0.004, np.ones(12)).delay_steps == 1
+
+
+def test_the_noise_and_dynamics_keys_are_not_keys_already_in_use():
+    """fold_in(key, d) is split(key, n)[d] for d < n: the streams' data must not be small."""
+    key = jax.random.PRNGKey(5)
+    used = [np.asarray(k) for k in jax.random.split(key)] + [np.asarray(k) for k in jax.random.split(key, 3)]
+    for d in (E.OBS_NOISE_STREAM, E.DYNAMICS_STREAM):
+        mine = np.asarray(jax.random.fold_in(key, d))
+        assert not any(np.array_equal(mine, u) for u in used)
