@@ -301,7 +301,9 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
             out = [_native_job(j) for j in jobs]
         accs = metrics.Acc(*np.stack([o[0] for o in out], axis=1))
         logs = envlib.StepLog(*(np.stack(x) for x in zip(*[_pad_log(o[1], env.n_control) for o in out]))) if log else None
-    per = metrics.finish(accs, env.ctrl.control_dt, total_mass(m), eval_cfg)
+    # the cost of transport divides by the robot's weight: under a mass shift, the shifted one
+    mass = total_mass(m) if dyn is None else np.sum(m.body_mass * np.asarray(dyn.mass_scale, np.float64), axis=1)
+    per = metrics.finish(accs, env.ctrl.control_dt, mass, eval_cfg)
     S, E = len(scenarios), episodes
     eps = {k: np.asarray(v).reshape(S, E) for k, v in per.items()}
     summaries = [metrics.summary({k: v[s] for k, v in eps.items()}) for s in range(S)]

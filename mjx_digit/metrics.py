@@ -119,8 +119,9 @@ EPISODE_KEYS = ("success", "steps", "distance_m", "speed_mps", "roll_deg_max", "
                 "heading_err_deg_max", "vx_mean_mps", "vy_mean_mps")
 
 
-def finish(acc: Acc, control_dt: float, mass: float, cfg: EvalConfig = EvalConfig()) -> dict[str, np.ndarray]:
-    """Per-episode metrics (NumPy float64 arrays, one value per episode) from accumulators."""
+def finish(acc: Acc, control_dt: float, mass, cfg: EvalConfig = EvalConfig()) -> dict[str, np.ndarray]:
+    """Per-episode metrics (NumPy float64 arrays, one value per episode) from accumulators; mass (kg): the
+    robot's, or one per episode (a mass shift)."""
     a = Acc(*(np.asarray(x, np.float64) for x in acc))
     steps = np.maximum(a.steps, 1.0)
     with np.errstate(invalid="ignore", divide="ignore"):
