@@ -62,7 +62,9 @@ def main(argv=None) -> int:
                                                    backend=backend, ground=res.ground, walked_rate=float(walked[i].mean())))
                 print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(SHIFTS, walked)),
                       flush=True)
-    common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows})
+    command = "python experiments/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows,
+                                             "command": command.strip()})
     common.write_csv(out / "results.csv", rows)
     fig, ax = common.figure(figsize=(9, 4))
     labels = list(SHIFTS)
@@ -80,6 +82,44 @@ def main(argv=None) -> int:
     common.save_figure(fig, out / "robustness.png")
     print(f"wrote {out}")
     return 0
+
+
+def report(results_root: pathlib.Path) -> str:
+    """The markdown section for the results report (report.py): walked share per policy, terrain and
+    dynamics shift, from <results_root>/robustness, else robustness-quick."""
+    import json
+
+    results_root = pathlib.Path(results_root)
+    lines = ["### Unseen dynamics (issue 15's robustness row; beyond the paper)", ""]
+    for folder in (NAME, f"{NAME}-quick"):
+        f = results_root / folder / "results.json"
+        if f.exists():
+            break
+    else:
+        return "\n".join(lines + [f"No results: run `python experiments/{NAME}.py` (or `--quick`).", ""])
+    res = json.loads(f.read_text())
+    labels = list(res["shifts"])
+    if folder.endswith("-quick"):
+        lines += ["*Quick variant (the full run's folder is missing): few short episodes, indicative only.*", ""]
+    lines += [f"Share of {res['episodes']} episodes of {res['seconds']:g} s that walked (no fall and at least a quarter "
+              f"of v_x^d T along the heading) under each shift of the simulated robot's dynamics (`evaluate "
+              f"--dynamics`; a 5 ms delay is simulated as two 4 ms steps).", "",
+              "| policy | terrain | backend | " + " | ".join(labels) + " |", "|---|---|---|" + "---|" * len(labels)]
+    keys = []
+    for r in res["rows"]:
+        k = (r["policy"], r["terrain"], r["backend"])
+        if k not in keys:
+            keys.append(k)
+    held = []
+    for k in keys:
+        cells = {r["dynamics"]: r["walked_rate"] for r in res["rows"] if (r["policy"], r["terrain"], r["backend"]) == k}
+        lines.append(f"| {k[0]} | {k[1]} | {k[2]} | " + " | ".join(f"{cells.get(lab, float('nan')):.2f}" for lab in labels) + " |")
+        if all(cells.get(lab, 0.0) >= 0.8 for lab in labels):
+            held.append(f"{k[0]} on {k[1]}")
+    lines += ["", f"![robustness]({folder}/robustness.png)", "",
+              ("Every shift at >= 80 %: " + ", ".join(held) + "; the others lose that under at least one shift."
+               if held else "No policy walks >= 80 % under every shift."), "", f"Made by `{res.get('command', 'python experiments/robustness.py')}`.", ""]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

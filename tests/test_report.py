@@ -15,7 +15,7 @@ def test_report_of_the_committed_results(tmp_path):
     assert done.returncode == 0, done.stderr
     text = out.read_text()
     for heading in ("Slope sweep", "Terrain vs target velocity", "Cost of transport", "Limits", "Push recovery",
-                    "Phase portrait", "stair", "Videos"):
+                    "Phase portrait", "stair", "Unseen dynamics", "Videos"):
         assert heading in text, heading
     assert "could not be rendered" not in text and "No results" not in text
     # every figure the report shows exists
