@@ -123,6 +123,13 @@ def save_figure(fig, path) -> None:
     plt.close(fig)
 
 
+def results_folder(results_root, name: str) -> str | None:
+    """For a report: `name` if <results_root>/<name>/results.json exists, else `name`-quick if that one
+    does, else None."""
+    root = pathlib.Path(results_root)
+    return next((n for n in (name, f"{name}-quick") if (root / n / "results.json").is_file()), None)
+
+
 def summary_row(summary: dict, **extra) -> dict:
     """A flat row: the extra keys first, then the evaluation summary's."""
     return dict(extra) | dict(summary)

@@ -372,14 +372,11 @@ def report(results_root: pathlib.Path) -> str:
     of interpretation and the command; from <results_root>/limits, else limits-quick."""
     results_root = pathlib.Path(results_root)
     lines = ["### Limits (experiment 3)", ""]
-    for folder in (NAME, f"{NAME}-quick"):
-        f = results_root / folder / "results.json"
-        if f.exists():
-            break
-    else:
+    folder = common.results_folder(results_root, NAME)
+    if folder is None:
         return "\n".join(lines + [f"No results: run `python experiments/{NAME}.py` (or `--quick`); "
                                   f"neither {results_root / NAME} nor {results_root / (NAME + '-quick')} has results.json.", ""])
-    res = json.loads(f.read_text())
+    res = json.loads((results_root / folder / "results.json").read_text())
     if folder.endswith("-quick"):
         lines += ["*Quick variant (the full run's folder is missing): few episodes and steps, indicative only.*", ""]
     if not res.get("complete", True):

@@ -91,13 +91,10 @@ def report(results_root: pathlib.Path) -> str:
 
     results_root = pathlib.Path(results_root)
     lines = ["### Unseen dynamics (issue 15's robustness row; beyond the paper)", ""]
-    for folder in (NAME, f"{NAME}-quick"):
-        f = results_root / folder / "results.json"
-        if f.exists():
-            break
-    else:
+    folder = common.results_folder(results_root, NAME)
+    if folder is None:
         return "\n".join(lines + [f"No results: run `python experiments/{NAME}.py` (or `--quick`).", ""])
-    res = json.loads(f.read_text())
+    res = json.loads((results_root / folder / "results.json").read_text())
     labels = list(res["shifts"])
     if folder.endswith("-quick"):
         lines += ["*Quick variant (the full run's folder is missing): few short episodes, indicative only.*", ""]

@@ -490,7 +490,8 @@ def report(results_root: pathlib.Path) -> str:
     for exp in EXPERIMENTS:
         name = FOLDER[exp]
         lines += [f"### {titles[exp]}", ""]
-        d = next((results_root / n for n in (name, f"{name}-quick") if (results_root / n / "results.json").is_file()), None)
+        found = common.results_folder(results_root, name)
+        d = None if found is None else results_root / found
         if d is None:
             lines += [f"Not run yet: no `{name}/` or `{name}-quick/` results (`python experiments/sweeps.py {exp}`).", ""]
             continue

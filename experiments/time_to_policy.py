@@ -47,10 +47,12 @@ def launch(args, run_dir: pathlib.Path, cache: pathlib.Path, snaps: pathlib.Path
         cmd += ["--ground", args.ground]
     snaps.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # the trainer's output to a file: a pipe nobody reads while it runs would fill and stall the trainer
+    log_path = snaps / "train.log"
+    with open(log_path, "w") as log_file:
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log_file, stderr=subprocess.STDOUT, text=True)
     policy, metrics = run_dir / "policy.npz", run_dir / "metrics.csv"
     out, last = [], None
-    log = []
     while True:
         alive = proc.poll() is None
         if policy.exists():
@@ -68,9 +70,8 @@ def launch(args, run_dir: pathlib.Path, cache: pathlib.Path, snaps: pathlib.Path
         if not alive:
             break
         time.sleep(0.2)
-    log = proc.stdout.read()
     if proc.returncode != 0:
-        raise SystemExit(f"error: training failed (exit {proc.returncode}):\n{log[-3000:]}")
+        raise SystemExit(f"error: training failed (exit {proc.returncode}):\n{log_path.read_text()[-3000:]}")
     return out, time.perf_counter() - t0
 
 

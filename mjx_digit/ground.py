@@ -182,11 +182,3 @@ def batch(mx, ters: terrain.Terrain, ground: str, cfg: TerrainConfig):
     if ground == "hfield":
         return terrain.batch_model(mx, ters, cfg)
     return mx, None
-
-
-def choose(terrains, cfg: TerrainConfig) -> str:
-    """The cheapest ground that carries all `terrains` (iterable of single NumPy terrains)."""
-    terrains = list(terrains)
-    if all(int(np.asarray(t.family)) == terrain.FLAT for t in terrains):
-        return "flat"
-    return "boxes" if all(representable(t) for t in terrains) else "hfield"
