@@ -182,6 +182,20 @@ def control_config(task: str) -> ControlConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class JointSpaceConfig:
+    """The joint-space baseline controller (joint_space.py; Section V-A's comparison with a neural network
+    acting in joint space): an action a in [-1, 1]^12 sets the 12 leg motors' PD targets to the stand pose
+    plus action_scale * a, through the joint PD that holds the stand (StandConfig's gains: the same PD as
+    the `stand` baseline), with no torso regulation. A clock of clock_frequency (a stride, two steps, per
+    period) is part of the observation so that a memoryless policy can step."""
+
+    # rad per unit of action (model.ACTUATED order, both legs): about a third of each joint's walking range
+    action_scale: tuple = (0.15, 0.10, 0.40, 0.40, 0.35, 0.15)
+    clock_frequency: float = 1.0  # Hz: strides per second (ControlConfig's 2 steps per second)
+    activation: str = "swish"  # of the policy network's hidden layers (brax's PPO default)
+
+
+@dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """The training environment of Section IV: episodes, commands, rewards, termination."""
 
@@ -283,4 +297,34 @@ PRESETS: dict[str, dict[str, Any]] = {
     # A few minutes on 2 CPU cores: what the README's first command runs.
     "smoke": {"iterations": 3, "directions": 4, "top": 2, "episodes_per_direction": 1,
               "episode_seconds": 1.0, "checkpoint_every": 1},
+}
+
+# The baselines' trainers (baselines.py; `python -m mjx_digit.train --algo ppo|brax-ars`): keyword arguments of
+# brax's `ppo.train` / `ars.train`, plus `episode_seconds`. PPO's network: two hidden layers of 64 for the
+# policy (Section V-A's compact network), brax's value network. brax-ARS: a dense linear policy from zero
+# on the paper's task-space observation and action (the walk controller), "default" at brax's own
+# settings, "full" at our ARS batch (1 024 rollouts per iteration: 512 directions, antithetic).
+ALGOS = ("ars", "ppo", "brax-ars")
+BASELINE_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
+    "ppo": {
+        "full": {"num_timesteps": 60_000_000, "num_envs": 4096, "batch_size": 1024, "num_minibatches": 32,
+                 "unroll_length": 20, "num_updates_per_batch": 4, "learning_rate": 3e-4, "entropy_cost": 1e-2,
+                 "discounting": 0.97, "reward_scaling": 0.1, "num_evals": 20, "num_eval_envs": 1024,
+                 "normalize_observations": True, "max_grad_norm": 1.0, "episode_seconds": 7.5},
+        "smoke": {"num_timesteps": 1_600, "num_envs": 8, "batch_size": 8, "num_minibatches": 2, "unroll_length": 5,
+                  "num_updates_per_batch": 1, "learning_rate": 3e-4, "entropy_cost": 1e-2, "discounting": 0.97,
+                  "reward_scaling": 0.1, "num_evals": 2, "num_eval_envs": 8, "normalize_observations": True,
+                  "episode_seconds": 0.4},
+    },
+    "brax-ars": {
+        "default": {"num_timesteps": 100_000_000, "number_of_directions": 60, "top_directions": 20, "step_size": 0.015,
+                    "exploration_noise_std": 0.025, "normalize_observations": False, "num_evals": 20,
+                    "num_eval_envs": 128, "episode_seconds": 7.5},
+        "full": {"num_timesteps": 100_000_000, "number_of_directions": 512, "top_directions": 256, "step_size": 0.015,
+                 "exploration_noise_std": 0.025, "normalize_observations": True, "num_evals": 20, "num_eval_envs": 1024,
+                 "episode_seconds": 7.5},
+        "smoke": {"num_timesteps": 400, "number_of_directions": 4, "top_directions": 2, "step_size": 0.015,
+                  "exploration_noise_std": 0.025, "normalize_observations": True, "num_evals": 2, "num_eval_envs": 4,
+                  "episode_seconds": 0.4},
+    },
 }

@@ -26,9 +26,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import ars, disturbance, export, gait, ground, metrics, policy, randomize, rollout, state, terrain
-from mjx_digit.config import (PRESETS, ControlConfig, EnvConfig, EvalConfig, RandomizationConfig, StandConfig, TerrainConfig,
-                              control_config)
+from mjx_digit import ars, disturbance, export, gait, ground, joint_space, metrics, policy, randomize, rollout, state, terrain
+from mjx_digit.config import (PRESETS, ControlConfig, EnvConfig, EvalConfig, JointSpaceConfig, RandomizationConfig, StandConfig,
+                              TerrainConfig, control_config)
 from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_mjx
 
 TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
@@ -36,14 +36,16 @@ TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # tra
 # split(key, n)[d] for d < n, so a small d would repeat a key already in use (the step's command key, the
 # rollout's episode key: split(key)[1])
 OBS_NOISE_STREAM, DYNAMICS_STREAM = 0x0B5E_0001, 0x0D1A_0001
-CONTROLLERS = ("walk", "stand")
+# "walk": the gait controller under the linear policy (Section III); "stand": the joint PD hold; "joint": the
+# baseline's joint-space controller (joint_space.py: 12 PD targets around the stand pose, its own observation)
+CONTROLLERS = ("walk", "stand", "joint")
 
 
 class EnvState(NamedTuple):
     data: object  # mjx.Data
     gait: gait.GaitState
     robot: state.RobotState  # at the last observation
-    obs: object  # (12,) mirrored observation for the next action
+    obs: object  # (12,) mirrored observation for the next action (joint controller: joint_space.OBS_DIM)
     command: object  # (3,) v_x^d, v_y^d, phi^d
     terrain: terrain.Terrain
     key: object
@@ -67,13 +69,14 @@ class Env:
     ctrl: ControlConfig | None = None  # None: the task's, config.control_config(task)
     env: EnvConfig = EnvConfig()
     terrain_cfg: TerrainConfig = TerrainConfig()
-    controller: str = "walk"  # "walk": the gait controller under the linear policy; "stand": the joint PD hold
+    controller: str = "walk"  # CONTROLLERS
     # model.GROUNDS (ground.py): "flat" (a plane), "hfield" or "boxes"; "" takes the task's: the command
     # task trains on a plane, the terrain tasks on the box ground (exact, sharp risers, and the cheapest
     # ground that carries slopes and stairs; BENCHMARKS.md)
     ground: str = ""
     eval_cfg: EvalConfig = EvalConfig()
     randomization: RandomizationConfig = RandomizationConfig()  # of training rollouts (make_rollout_fn)
+    joint: JointSpaceConfig = JointSpaceConfig()  # the joint controller's
 
     def __post_init__(self):
         policy.check_task(self.task)
@@ -85,6 +88,14 @@ class Env:
             object.__setattr__(self, "ground", "flat" if self.task == "command" else "boxes")
         if self.ground not in GROUNDS:
             raise ValueError(f"unknown ground {self.ground!r}; expected one of {', '.join(GROUNDS)}")
+
+    @property
+    def obs_dim(self) -> int:
+        return joint_space.OBS_DIM if self.controller == "joint" else policy.OBS_DIM
+
+    @property
+    def action_dim(self) -> int:
+        return joint_space.ACTION_DIM if self.controller == "joint" else policy.ACTION_DIM
 
     @property
     def n_control(self) -> int:
@@ -198,12 +209,38 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     false = jnp.asarray(False)
     dyn = nominal_dynamics(mx) if dyn is None else dyn
     hold = gait.JointCommand(*(jnp.asarray(a) for a in gait.stand_command(ix, StandConfig())))
+    if env.controller == "joint":
+        obs = _joint_obs(env, robot, command, 0, hold)
     return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false,
                     false, rate, pushes, jnp.zeros(2), meas, meas, dyn, hold)
 
 
+def _q_nominal():
+    ix = indices()
+    return joint_space.nominal_q(ix.stand_qpos, ix.act_qpos)
+
+
+def _joint_obs(env: Env, robot, command, t, jc):
+    """The joint controller's observation after `t` control steps, `jc` the command the PD holds."""
+    q0 = jnp.asarray(_q_nominal())
+    return joint_space.observe(robot, command, t * env.ctrl.control_dt, joint_space.previous_action(jc, q0, env.joint, jnp), q0,
+                               env.joint, jnp)
+
+
+def act(env: Env, M, obs, mean, std, offset):
+    """The policy's action: the linear policy (walk, stand: M (5, 12), offset (5,)) or, for the joint
+    controller, the MLP (M: its layers ((W, b), ...), mean/std its normaliser, offset unused)."""
+    if env.controller == "joint":
+        from mjx_digit import mlp
+        return mlp.forward(M, env.joint.activation, mean, std, obs, jnp)
+    return policy.act(M, obs, mean, std, offset, env.ctrl, jnp)
+
+
 def joint_command(env: Env, s: EnvState, action) -> gait.JointCommand:
-    """The joint-level command of this step: the gait controller's for the action, or the stand hold."""
+    """The joint-level command of this step: the gait controller's for the action, the stand hold, or the
+    joint controller's PD targets."""
+    if env.controller == "joint":
+        return joint_space.command(action, jnp.asarray(_q_nominal()), env.joint, jnp)
     if env.controller == "stand":
         return gait.JointCommand(*(jnp.asarray(a) for a in gait.stand_command(indices(), StandConfig())))
     return gait.joint_command(s.gait, s.robot, action, env.ctrl, jnp)
@@ -236,6 +273,8 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     key, k_cmd = jax.random.split(s.key)
     command = _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate)
     gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
+    if env.controller == "joint":
+        obs = _joint_obs(env, robot, command, s.t + 1, jc)
     pos = d.qpos[0:3]
     height = pos[2] - _terrain_height(env, s.terrain, pos)
     fell = fallen(env, height, robot.rpy, pos, command, jnp)
@@ -259,7 +298,7 @@ class StepLog(NamedTuple):
     height: object  # () pelvis height above the terrain under it
     rpy: object  # (3,) torso roll, pitch, yaw
     command: object  # (3,) v_x^d, v_y^d, phi^d
-    action: object  # (5,) the policy's action (left-equivalent) taken at this step
+    action: object  # (5,) the policy's action (left-equivalent) taken at this step (joint controller: (12,))
     q: object  # (2, 6) actuated joints (model.ACTUATED), after the step
     qd: object  # (2, 6) their velocities
     contact: object  # (2,) estimated contact (spring deflection)
@@ -285,8 +324,9 @@ class EpisodeStats(NamedTuple):
 
 def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_rate=None, pushes=None, log: bool = False,
             dyn=None):
-    """One episode of the linear policy pi(s) = M s (normalised), pure and scan-compiled: the one MJX
-    episode loop, for training (make_rollout_fn) and evaluation (evaluation.py). Returns EpisodeStats,
+    """One episode of the linear policy pi(s) = M s (normalised), or of the joint controller's MLP (`act`),
+    pure and scan-compiled: the one MJX episode loop, for training (make_rollout_fn, brax_env's trainers
+    step the same env.step) and evaluation (evaluation.py). Returns EpisodeStats,
     and with `log` (static) also the StepLog of every control step (leading axis time). dyn: the
     episode's randomize.Dynamics (None: the model as it is); the policy then sees noisy observations
     (the normaliser's statistics are of what it sees)."""
@@ -298,9 +338,9 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
         s, acc = carry
         live = ~s.done
         obs = s.obs
-        if dyn is not None:
+        if dyn is not None and env.controller != "joint":  # (the noise is defined on the walk observation)
             obs = obs + dyn.obs_noise * jax.random.normal(jax.random.fold_in(s.key, OBS_NOISE_STREAM), obs.shape)
-        a = policy.act(M, obs, mean, std, offset, env.ctrl, jnp)
+        a = act(env, M, obs, mean, std, offset)
         w = live.astype(jnp.float32)
         s2 = step(env, mx, s, a)
         pos = s2.data.qpos[0:3]
@@ -324,7 +364,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
         return (s2, acc), out
 
     s0 = reset(env, mx, key, ter, command, command_rate, pushes, dyn)
-    zeros, zero = jnp.zeros(policy.OBS_DIM), jnp.asarray(0.0)
+    zeros, zero = jnp.zeros(env.obs_dim), jnp.asarray(0.0)
     (s, acc), out = jax.lax.scan(body, (s0, (zeros, zeros, zero, metrics.init(jnp))), None, length=env.n_control)
     rewards, logs = out if log else (out, None)
     obs_sum, obs_sumsq, live_steps, m = acc

@@ -159,22 +159,9 @@ def _as_field(key: str, value: Any) -> np.ndarray:
     return array
 
 
-def export_policy(path: str, *, M, mask, obs_mean, obs_std, task: str, config_json: str,
-                  model_hash: str, extras: Mapping[str, Any]) -> None:
-    """Validate and write a policy file atomically (temporary file in the same directory, fsync,
-    ``os.replace``): a reader never sees a partial file, and a crash leaves the old one in place.
-
-    ``extras`` holds exactly the controller fields :data:`EXTRA_FIELDS` (gait, PD, regulation,
-    action scale/offset). Raises :class:`PolicyFileError` naming the first bad field.
-    """
-    unknown = sorted(set(extras) - set(EXTRA_FIELDS))
-    if unknown:
-        raise PolicyFileError(f"extras has unknown fields {unknown}; expected {list(EXTRA_FIELDS)}")
-    given = {"M": M, "mask": mask, "obs_mean": obs_mean, "obs_std": obs_std, "task": task,
-             "model_sha256": model_hash, "version": __version__, "config": config_json, **extras}
-    arrays = {key: _as_field(key, value) for key, value in given.items()}
-    _validate(arrays, None)
-
+def write_npz_atomic(path: str, arrays: Mapping[str, np.ndarray]) -> None:
+    """Write an .npz atomically (temporary file in the same directory, fsync, ``os.replace``): a reader
+    never sees a partial file, and a crash leaves the old one in place."""
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
     try:
@@ -193,6 +180,39 @@ def export_policy(path: str, *, M, mask, obs_mean, obs_std, task: str, config_js
         os.fsync(dir_fd)
     finally:
         os.close(dir_fd)
+
+
+def read_npz(path: str) -> dict[str, np.ndarray]:
+    """Every array of an .npz file (no pickles); PolicyFileError if it is not one."""
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise PolicyFileError(f"{path}: a single .npy array, not an .npz policy file")
+        with data:
+            return {key: data[key] for key in data.files}
+    except PolicyFileError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise PolicyFileError(f"{path}: not a readable .npz policy file ({error})") from None
+
+
+def export_policy(path: str, *, M, mask, obs_mean, obs_std, task: str, config_json: str,
+                  model_hash: str, extras: Mapping[str, Any]) -> None:
+    """Validate and write a policy file atomically (temporary file in the same directory, fsync,
+    ``os.replace``): a reader never sees a partial file, and a crash leaves the old one in place.
+
+    ``extras`` holds exactly the controller fields :data:`EXTRA_FIELDS` (gait, PD, regulation,
+    action scale/offset). Raises :class:`PolicyFileError` naming the first bad field.
+    """
+    unknown = sorted(set(extras) - set(EXTRA_FIELDS))
+    if unknown:
+        raise PolicyFileError(f"extras has unknown fields {unknown}; expected {list(EXTRA_FIELDS)}")
+    given = {"M": M, "mask": mask, "obs_mean": obs_mean, "obs_std": obs_std, "task": task,
+             "model_sha256": model_hash, "version": __version__, "config": config_json, **extras}
+    arrays = {key: _as_field(key, value) for key, value in given.items()}
+    _validate(arrays, None)
+
+    write_npz_atomic(path, arrays)
 
 
 def controller_fields(ctrl, offset) -> dict:
@@ -228,16 +248,7 @@ def load_policy(path: str, expected_model_sha256: str | None = None) -> Policy:
     ``expected_model_sha256``: the hash of the robot model in use; a policy trained on another
     model is refused.
     """
-    try:
-        data = np.load(path, allow_pickle=False)
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise PolicyFileError(f"{path}: a single .npy array, not an .npz policy file")
-        with data:
-            arrays = {key: data[key] for key in data.files}
-    except PolicyFileError:
-        raise
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
-        raise PolicyFileError(f"{path}: not a readable .npz policy file ({error})") from None
+    arrays = read_npz(path)
     try:
         _validate(arrays, expected_model_sha256)
     except PolicyFileError as error:

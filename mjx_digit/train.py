@@ -25,7 +25,7 @@ import jax
 import numpy as np
 
 from mjx_digit import ars
-from mjx_digit.config import PRESETS, ARSConfig, RandomizationConfig
+from mjx_digit.config import ALGOS, BASELINE_PRESETS, PRESETS, ARSConfig, RandomizationConfig
 from mjx_digit.policy import TASKS, offset_with_bias
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
 ENV_TIMING_KEYS = ("episode_seconds", "step_seconds")  # extra_info values that override the preset
@@ -237,7 +237,12 @@ def _parser() -> argparse.ArgumentParser:
         description="Train a linear walking policy (5x12 matrix) with ARS V2-t in MJX and export it "
                     "as policy.npz. Options not given come from the preset, then ARSConfig defaults.")
     parser.add_argument("--task", default="slope", choices=TASKS, help="which policy to train (default slope)")
-    parser.add_argument("--preset", choices=sorted(PRESETS),
+    parser.add_argument("--algo", default="ars", choices=ALGOS,
+                        help="ars: ours (the linear task-space policy); ppo: brax's PPO on the joint-space MLP "
+                             "baseline; brax-ars: brax's ARS, a dense linear policy from zero (baselines.py)")
+    parser.add_argument("--timesteps", type=int,
+                        help="--algo ppo|brax-ars: environment steps to train (default: the preset's)")
+    parser.add_argument("--preset", choices=sorted(set(PRESETS).union(*BASELINE_PRESETS.values())),
                         help="named settings of the trainer and environment (smoke: a few minutes "
                              "on a CPU; full: the paper's setting for a GPU); default: smoke on a CPU, "
                              "full on an accelerator")
@@ -295,6 +300,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.preset is None:
         args.preset = "smoke" if jax.default_backend() == "cpu" else "full"
     enable_compilation_cache(args.compile_cache)
+    if args.algo != "ars":
+        return _main_baseline(args, parser)
+    if args.timesteps is not None:
+        parser.error("--timesteps is for --algo ppo|brax-ars (ARS counts --iterations)")
     from mjx_digit.env import make_task  # the only link to the robot
     from mjx_digit.export import export_policy
 
@@ -344,6 +353,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(f"policy written to {policy_path}")
+    return 0
+
+
+# ARS options the baselines' trainers do not take (their settings are config.BASELINE_PRESETS)
+_ARS_ONLY = ("iterations", "directions", "top", "episodes_per_direction", "step_size", "noise", "optimizer",
+             "normalize_observations", "checkpoint_every")
+
+
+def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from mjx_digit import baselines
+
+    given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
+    if given or args.randomize:
+        parser.error(f"{' '.join(given + (['--randomize'] if args.randomize else []))}: ARS options, not taken by "
+                     f"--algo {args.algo} (its settings: config.BASELINE_PRESETS)")
+    seed = 0 if args.seed is None else args.seed
+    run_dir = os.path.abspath(args.run_dir or os.path.join("runs", f"{args.task}-{args.algo}-{args.preset}-seed{seed}"))
+    print(json.dumps({"run_dir": run_dir, "algo": args.algo, "task": args.task, "preset": args.preset, "seed": seed,
+                      "devices": [str(device) for device in jax.devices()]}, indent=2))
+    try:
+        path = baselines.run(args.algo, args.task, run_dir, args.preset, seed=seed, resume=args.resume,
+                             timesteps=args.timesteps, episode_seconds=args.episode_seconds, ground=args.ground or "",
+                             max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes)
+    except (baselines.BaselineError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(f"policy written to {path}")
     return 0
 
 
