@@ -9,7 +9,7 @@ ARGS         ?=
 
 .PHONY: install test bench-physics train sweep figures video clean \
 	slope-sweep velocity cot limits pushes robustness report slope-sweep-quick velocity-quick cot-quick limits-quick \
-	pushes-quick robustness-quick report-quick bench-throughput
+	pushes-quick robustness-quick report-quick bench-throughput baselines baselines-quick
 
 install: $(STAMP)
 
@@ -110,6 +110,13 @@ pushes-quick: $(STAMP)
 	$(PY) experiments/pushes.py stair-actions $(QUICK_ARGS)
 robustness-quick: $(STAMP)
 	$(PY) experiments/robustness.py $(QUICK_ARGS)
+# issue 17: PPO (joint-space MLP) and brax's ARS beside ours: trainings (one GPU, MINUTES each), then the
+# slope sweep and cost of transport of every trained policy (experiments/baselines.py)
+MINUTES ?= 7.5
+baselines: $(STAMP)
+	$(PY) experiments/baselines.py all --minutes $(MINUTES) $(EXP_ARGS)
+baselines-quick: $(STAMP)
+	$(PY) experiments/baselines.py all $(QUICK_ARGS)
 report-quick: slope-sweep-quick velocity-quick cot-quick limits-quick pushes-quick
 	$(PY) experiments/report.py
 

@@ -16,6 +16,8 @@
 #   bash experiments/gpu_session.sh section5 limits   # limits (BACKEND=mjx|mujoco|both, STEPS)
 #   bash experiments/gpu_session.sh time-to-policy   # issue 14: launch -> usable pi_slope, cache cold/warm
 #                                                # (TASK, DIRECTIONS, EPISODES, MINUTES)
+#   bash experiments/gpu_session.sh baselines    # issue 17: TRAINERS (default ars,ppo), MINUTES each, then the
+#                                                # MJX slope sweep and CoT of the policies (EVALUATE=0: skip)
 #   bash experiments/gpu_session.sh throughput   # issue 14: native 16-process, ARS iterations (box ground
 #                                                # vs the heightfield baseline), bare mjx.step per ground
 #                                                # (STAGES=native,ars,bare; ARS="slope:boxes:256:8 ...")
@@ -118,6 +120,19 @@ print("M identical" if np.array_equal(a, b) else f"M differs by up to {abs(a - b
     # launch -> exported policy with >= 90 % unperturbed survival, compile cache cold then warm (issue 14)
     python3 experiments/time_to_policy.py --task "${TASK:-slope}" --directions "${DIRECTIONS:-64}" --episodes "${EPISODES:-8}" \
       --max-minutes "${MINUTES:-3}" --out "$OUT/time_to_policy.json" 2>&1 | grep -v -i warp | tail -5
+    ;;
+  baselines)
+    # issue 17: the four trainers one after another (MINUTES each, default 7.5: about 31 min in all, so
+    # TRAINERS splits them over calls, e.g. TRAINERS=ars,ppo then TRAINERS=brax-ars-default,brax-ars-batch),
+    # then evaluate (MJX) the policies that exist; the folder is packed into $OUT every 30 s
+    res=experiments/results/baselines
+    mkdir -p "$res"
+    ( while true; do sleep 30; tar czf "$OUT/baselines.tar.gz" -C experiments/results baselines 2>/dev/null; done ) &
+    packer=$!
+    python3 experiments/baselines.py train --minutes "${MINUTES:-7.5}" --trainers "${TRAINERS:-ars,ppo}" 2>&1 | grep -v -i warp | tail -20
+    [ "${EVALUATE:-1}" = 1 ] && python3 experiments/baselines.py evaluate --backend mjx 2>&1 | grep -v -i warp | tail -5
+    kill $packer
+    tar czf "$OUT/baselines.tar.gz" -C experiments/results baselines
     ;;
   throughput)
     # every figure one JSON line in $OUT/throughput.jsonl as soon as it is measured (a call cut short keeps them)

@@ -4,7 +4,7 @@
     make report                             # runs every experiment (GPU: minutes), then this
     make report-quick                       # the CPU variants, then this
 
-Each experiment module (sweeps.py, limits.py, pushes.py, robustness.py) renders its own section from its results
+Each experiment module (sweeps.py, limits.py, pushes.py, robustness.py, baselines.py) renders its own section from its results
 folder (the full run's if present, else the quick one's); this script puts them in the paper's order
 under a header that says where the numbers come from. The report is written atomically.
 """
@@ -20,6 +20,7 @@ import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
+import baselines  # noqa: E402
 import common  # noqa: E402
 import limits  # noqa: E402
 import pushes  # noqa: E402
@@ -77,7 +78,7 @@ def _videos(root: pathlib.Path) -> str:
 
 def build(root: pathlib.Path) -> str:
     parts = [HEADER, _provenance(root)]
-    for section in (sweeps.report, limits.report, pushes.report, robustness.report, _videos):
+    for section in (sweeps.report, limits.report, pushes.report, robustness.report, baselines.report, _videos):
         try:
             parts.append(section(root))
         except (OSError, KeyError, ValueError, json.JSONDecodeError) as error:

@@ -89,7 +89,7 @@ def _read_json(path: str):
 class _Log:
     """metrics.csv (one row per evaluation) and the progress line."""
 
-    def __init__(self, run_dir: str, step0: int, started: float, max_seconds: float | None, stream=sys.stdout):
+    def __init__(self, run_dir: str, step0: int, started: float, max_seconds: float | None, stream):
         self.path = os.path.join(run_dir, "metrics.csv")
         self.step0, self.started, self.max_seconds, self.stream = step0, started, max_seconds, stream
         if step0 == 0 and os.path.exists(self.path):
@@ -203,8 +203,10 @@ def _record(algo: str, task: str, preset_name: str, settings: Mapping[str, Any],
 
 def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, resume: bool = False,
         timesteps: int | None = None, episode_seconds: float | None = None, ground: str = "",
-        max_seconds: float | None = None, stream=sys.stdout) -> str:
-    """Train with brax's `algo` ("ppo" or "brax-ars") and export run_dir/policy.npz; returns its path."""
+        max_seconds: float | None = None, stream=None) -> str:
+    """Train with brax's `algo` ("ppo" or "brax-ars") and export run_dir/policy.npz; returns its path.
+    Progress lines go to `stream` (default stdout)."""
+    stream = sys.stdout if stream is None else stream
     settings = preset(algo, preset_name)
     if timesteps is not None:
         if timesteps < 1:

@@ -138,6 +138,10 @@ class Controller:
         self.M, self.obs_mean, self.obs_std, self.action_offset = (np.asarray(a, np.float64) for a, _ in arrays.values())
         if (self.obs_std <= 0).any():
             raise ValueError("obs_std: entries must be positive")
+        self._setup(ctrl, task, clip_commands, env_cfg, deploy_cfg)
+
+    def _setup(self, ctrl: ControlConfig, task: str, clip_commands: bool, env_cfg: EnvConfig, deploy_cfg: DeployConfig) -> None:
+        """What every controller of this interface sets up besides its policy (deploy_joint.py shares it)."""
         self.ctrl, self.task = ctrl, policy.check_task(task)
         self.deploy_cfg, self.max_tilt = deploy_cfg, env_cfg.max_tilt
         self.clip_commands = clip_commands

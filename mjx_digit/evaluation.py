@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_digit import disturbance, env as envlib, export, ground, metrics, policy, randomize, rollout, terrain
-from mjx_digit.config import EnvConfig, EvalConfig, TerrainConfig, control_config
+from mjx_digit.config import EnvConfig, EvalConfig, JointSpaceConfig, TerrainConfig, control_config
 from mjx_digit.model import GROUNDS, load_mj_model, model_sha256, put_mjx, total_mass
 
 BACKENDS = ("mjx", "mujoco")
@@ -67,6 +67,7 @@ class Policy(NamedTuple):
     ctrl: object  # config.ControlConfig
     walker: rollout.Walker
     ground: str  # the ground it was trained on (model.GROUNDS; the task's default where unrecorded)
+    joint: JointSpaceConfig = JointSpaceConfig()  # the joint controller's settings (controller "joint")
 
 
 def checked_policy(path: str):
@@ -78,9 +79,32 @@ def checked_policy(path: str):
     return pol, ctrl
 
 
+def _mlp_policy(name: str) -> Policy:
+    """The joint-space baseline's MLP file (mlp.py), checked against this model and controller."""
+    from mjx_digit import joint_space, mlp
+    from mjx_digit.config import StandConfig
+    from mjx_digit.model import indices
+
+    pol = mlp.load(name, expected_model_sha256=model_sha256(), expected_obs_names=joint_space.OBS_NAMES)
+    ix = indices()
+    kp, kd = joint_space.gains(StandConfig())
+    for key, mine in (("q_nominal", joint_space.nominal_q(ix.stand_qpos, ix.act_qpos)), ("pd_kp", kp), ("pd_kd", kd)):
+        if not np.allclose(getattr(pol, key), mine, atol=1e-6):
+            raise export.PolicyFileError(f"{name}: {key} = {getattr(pol, key).tolist()} differs from this controller's "
+                                         f"{mine.tolist()}")
+    joint = JointSpaceConfig(action_scale=tuple(float(v) for v in pol.action_scale), clock_frequency=pol.clock_frequency,
+                             activation=pol.activation)
+    walker = rollout.Walker(pol.weights, pol.obs_mean, pol.obs_std, np.zeros(joint_space.ACTION_DIM, np.float32))
+    return Policy(name, pol.task, "joint", control_config(pol.task), walker, _trained_ground(pol), joint)
+
+
 def load_policy(name: str) -> Policy:
-    """`stand`, `hand-tuned-slope|stair|command` or the path of an exported `.npz` (checked_policy)."""
+    """`stand`, `hand-tuned-slope|stair|command` or the path of an exported `.npz`: a linear policy
+    (checked_policy) or the joint-space baseline's MLP (mlp.py)."""
     if name.endswith(".npz"):
+        from mjx_digit import mlp
+        if mlp.is_mlp_file(name):
+            return _mlp_policy(name)
         pol, cfg = checked_policy(name)
         return Policy(name, pol.task, "walk", cfg, rollout.Walker(pol.M, pol.obs_mean, pol.obs_std, pol.action_offset),
                       _trained_ground(pol))
@@ -120,7 +144,8 @@ def eval_env(pol: Policy, seconds: float, ground: str, noise: float = 0.02, fall
     base = EnvConfig()
     cfg = dataclasses.replace(base, episode_seconds=seconds, init_noise=noise, random_commands=False, max_backward=math.inf,
                               fall_height=base.fall_height if fall_height is None else fall_height)
-    return envlib.Env(pol.task, ctrl=pol.ctrl, env=cfg, controller=pol.controller, ground=ground, eval_cfg=eval_cfg)
+    return envlib.Env(pol.task, ctrl=pol.ctrl, env=cfg, controller=pol.controller, ground=ground, eval_cfg=eval_cfg,
+                      joint=pol.joint)
 
 
 class Result(NamedTuple):
@@ -280,6 +305,9 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     for sc in scenarios:
         sc.check()
     pol = load_policy(policy_name)
+    if pol.controller == "joint" and any(randomize.parse_spec(sc.dynamics).get("obs_noise") for sc in scenarios):
+        raise EvaluationError(f"{policy_name}: observation noise (obs_noise) is defined on the walk controller's 12 "
+                              "observations, not on the joint-space policy's")
     t0 = time.perf_counter()
     tcfg = TerrainConfig()
     keys, ters, command, rate, pushes = _member_inputs(pol, scenarios, episodes, seed, tcfg)
@@ -331,12 +359,12 @@ def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max
 
         _COMPILED[fn_key] = jax.jit(batch)
     fn = _COMPILED[fn_key]
-    w = pol.walker
+    w = jax.tree_util.tree_map(lambda a: jnp.asarray(a, jnp.float32), tuple(pol.walker))
     outs = []
     for lo in range(0, n, chunk):
         idx = np.arange(lo, lo + chunk) % n
         take = lambda x: jnp.asarray(np.asarray(x)[idx])
-        out = fn(mx, *(jnp.asarray(a, jnp.float32) for a in w), take(keys),
+        out = fn(mx, *w, take(keys),
                  terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(pushes),
                  None if dyn is None else randomize.Dynamics(*(take(x) for x in dyn)))
         outs.append(jax.device_get(out))

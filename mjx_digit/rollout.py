@@ -25,7 +25,8 @@ if TYPE_CHECKING:
 
 
 class Walker(NamedTuple):
-    """The linear policy as the gait controller uses it (a = offset + scale * M (s - mean) / std)."""
+    """The linear policy as the gait controller uses it (a = offset + scale * M (s - mean) / std); for the
+    joint controller (joint_space.py) its MLP: M its layers ((W, b), ...), mean/std its normaliser."""
 
     M: object  # (5, 12)
     mean: object  # (12,)
@@ -128,8 +129,14 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     n_sub = n_substeps(m.opt.timestep, cfg)
     dt = float(m.opt.timestep)
     pose_lag_steps(dt, cfg)
-    ctl = Controller(*walker, cfg, env.task, clip_commands=False, env_cfg=env.env,
-                     deploy_cfg=dataclasses.replace(DeployConfig(), motor_dt=dt))
+    deploy_cfg = dataclasses.replace(DeployConfig(), motor_dt=dt)
+    if env.controller == "joint":  # the baseline's joint-space MLP (walker.M: its layers)
+        from mjx_digit import joint_space
+        from mjx_digit.deploy_joint import JointController
+        ctl = JointController(walker.M, walker.mean, walker.std, joint_space.nominal_q(ix.stand_qpos, ix.act_qpos), env.joint,
+                              cfg, env.task, clip_commands=False, env_cfg=env.env, deploy_cfg=deploy_cfg)
+    else:
+        ctl = Controller(*walker, cfg, env.task, clip_commands=False, env_cfg=env.env, deploy_cfg=deploy_cfg)
     command = np.asarray(command, np.float64)
     rate = np.asarray(command_rate, np.float64)
     pushes = np.zeros((0, 4)) if pushes is None else np.asarray(pushes, np.float64).reshape(-1, 4)
@@ -201,7 +208,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
             work_pos=work_pos if not nan else 0.0, cfg=env.eval_cfg, xp=np)
         if log:
             logs.append(StepLog(pos=pos, height=height, rpy=robot.rpy, command=command.copy(),
-                                action=a if a is not None else np.zeros(policy.ACTION_DIM),
+                                action=a if a is not None else np.zeros(env.action_dim),
                                 q=d.qpos[ix.act_qpos].copy(), qd=d.qvel[ix.act_qvel].copy(), contact=gs.contact,
                                 touch=d.sensordata[ix.touch_adr].copy(), swing=gs.swing, force=force0, live=live, nan=nan))
         if on_step is not None:

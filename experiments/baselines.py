@@ -1,0 +1,274 @@
+"""Issue 17: the paper's joint-space baseline and brax's own trainers beside our ARS, on our model.
+
+    python experiments/baselines.py train    [--quick] [--minutes M] [--trainers NAME,...]   # one GPU
+    python experiments/baselines.py evaluate [--quick] [--backend mjx|mujoco|both] [--workers N]
+    python experiments/baselines.py all      [...]                                          # both, in turn
+
+`train` runs every trainer of TRAINERS on the slope task, one after another on the one device, each through
+`python -m mjx_digit.train` with the same time cap (brax's ARS takes no time cap: it gets an env-step budget,
+BRAX_ARS_STEPS), into `runs/<out's name>/NAME/`, and copies each exported policy to `<out>/policies/NAME.npz`
+and its metrics.csv to `<out>/NAME_metrics.csv`.
+From each run's metrics.csv: wall-clock and env steps to the first evaluation with >= 90 % survival on the
+slope training set (PPO, brax-ARS: brax's evaluation of the deterministic policy on the training
+distribution; our ARS: the survival of the iteration's perturbed rollouts, which the unperturbed policy
+does at least as well as in practice, so its figure is conservative), and parameters learned.
+
+`evaluate` plays the slope sweep (sweeps.ANGLES) and the cost of transport of the slope groups of Table I
+(sweeps.COT_GROUPS: slope, varying slope) for every policy in `<out>/policies/` and the committed pi_slope,
+and writes results.json, slope_sweep.csv, cot.csv and slope_sweep.png. Default out:
+experiments/results/baselines[-quick]/. `report(results_root)` renders the section of REPORT.md.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import common  # noqa: E402
+import sweeps  # noqa: E402
+
+# name -> (algo, preset, quick preset)
+TRAINERS = {
+    "ars": ("ars", "full", "smoke"),
+    "ppo": ("ppo", "full", "smoke"),
+    "brax-ars-default": ("brax-ars", "default", "smoke"),
+    "brax-ars-batch": ("brax-ars", "full", "smoke"),
+}
+BRAX_ARS_STEPS = 60_000_000  # brax-ARS's env-step budget (about ARS's 7.5 minutes at its measured speed)
+SURVIVAL = 0.9
+FOLDER = "baselines"
+LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, joint space (brax)",
+         "brax-ars-default": "brax ARS, dense linear, brax defaults", "brax-ars-batch": "brax ARS, dense linear, our batch",
+         "committed": "committed pi_slope (ARS)"}
+
+
+def build_parser():
+    p = common.parser("baselines", __doc__)
+    p.add_argument("stage", choices=("train", "evaluate", "all"))
+    p.add_argument("--minutes", type=float, default=7.5, help="time cap of each training (ARS, PPO)")
+    p.add_argument("--trainers", default=",".join(TRAINERS), help=f"comma list of {', '.join(TRAINERS)}")
+    p.add_argument("--episodes", type=int, default=None, help="evaluate: episodes per scenario (full 16, quick 2)")
+    p.add_argument("--seconds", type=float, default=None, help="evaluate: episode seconds (full 20, quick 4)")
+    return p
+
+
+def parse_args(argv=None):
+    args = build_parser().parse_args(argv)
+    args.trainers = [t.strip() for t in args.trainers.split(",") if t.strip()]
+    unknown = [t for t in args.trainers if t not in TRAINERS]
+    if unknown or not args.trainers:
+        common.fail(f"--trainers: unknown {unknown}; expected a comma list of {', '.join(TRAINERS)}")
+    if not (math.isfinite(args.minutes) and args.minutes > 0):
+        common.fail(f"--minutes must be > 0, got {args.minutes}")
+    episodes, seconds = sweeps.SIZES[args.quick]
+    args.episodes = episodes if args.episodes is None else args.episodes
+    args.seconds = seconds if args.seconds is None else args.seconds
+    if args.episodes < 1 or not args.seconds > 0:
+        common.fail(f"--episodes must be >= 1 and --seconds > 0, got {args.episodes}, {args.seconds}")
+    return args
+
+
+# ------------------------------------------------------------------------------------------------ train
+
+def _rows(path) -> list[dict]:
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def to_survival(run_dir, algo: str, threshold: float = SURVIVAL) -> dict:
+    """From a run's metrics.csv: wall-clock (s, training time: ARS its iterations' sum, brax's trainers
+    their own wall clock since launch) and env steps to the first row with survival >= threshold, and the
+    last row's survival (None where no row)."""
+    rows = _rows(os.path.join(run_dir, "metrics.csv"))
+    out = {"reached": False, "wall_s": None, "env_steps": None, "final_survival": None, "rows": len(rows)}
+    if not rows:
+        return out
+    if algo == "ars":
+        cfg = json.load(open(os.path.join(run_dir, "config.json")))["ars"]
+        per_iteration = 2 * cfg["directions"] * cfg["episodes_per_direction"] * round(cfg["episode_seconds"] / cfg["step_seconds"])
+        wall = np.cumsum([float(r["iteration_s"]) for r in rows])
+        steps = [int(r["iteration"]) * per_iteration for r in rows]
+    else:
+        wall = [float(r["wall_s"]) for r in rows]
+        steps = [int(float(r["env_steps"])) for r in rows]
+    surv = [float(r["survival_rate"]) for r in rows]
+    out["final_survival"] = surv[-1]
+    for w, s, v in zip(wall, steps, surv):
+        if v >= threshold:
+            out.update(reached=True, wall_s=float(w), env_steps=int(s))
+            break
+    return out
+
+
+def parameters(policy_path: str) -> int:
+    """Numbers the trainer learned: the mask's entries of a linear policy, every weight of an MLP."""
+    from mjx_digit import export, mlp
+
+    if mlp.is_mlp_file(policy_path):
+        return int(sum(w.size + b.size for w, b in mlp.load(policy_path).weights))
+    pol = export.load_policy(policy_path)
+    return int(pol.mask.sum())
+
+
+def train(args, out: pathlib.Path) -> dict:
+    runs, pols = common.ROOT / "runs" / out.name, out / "policies"  # run directories (checkpoints) stay out of results
+    pols.mkdir(parents=True, exist_ok=True)
+    path = out / "training.json"
+    record = json.load(open(path)) if path.exists() else {"trainers": {}}
+    record.update(minutes=args.minutes, quick=bool(args.quick))
+    for name in args.trainers:
+        algo, full, quick = TRAINERS[name]
+        preset = quick if args.quick else full
+        run_dir = runs / name
+        if run_dir.exists():
+            shutil.rmtree(run_dir)  # a fresh run: the comparison is of launch-to-policy times
+        cmd = [sys.executable, "-m", "mjx_digit.train", "--algo", algo, "--task", "slope", "--preset", preset,
+               "--run-dir", str(run_dir), "--seed", str(args.seed)]
+        if algo == "brax-ars":
+            cmd += [] if args.quick else ["--timesteps", str(BRAX_ARS_STEPS)]
+        else:
+            cmd += ["--max-minutes", str(args.minutes)] + ([] if args.quick or algo != "ars" else ["--iterations", "1000"])
+        t0 = time.perf_counter()
+        with open(out / f"{name}.log", "w") as log:
+            rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+        wall = time.perf_counter() - t0
+        entry = {"algo": algo, "preset": preset, "command": " ".join(cmd[1:]), "exit_code": rc, "launch_to_end_s": wall}
+        src = run_dir / "policy.npz"
+        if rc == 0 and src.exists():
+            shutil.copy(src, pols / f"{name}.npz")
+            entry["parameters"] = parameters(str(src))
+        entry["to_survival"] = to_survival(run_dir, algo)
+        if (run_dir / "metrics.csv").exists():
+            shutil.copy(run_dir / "metrics.csv", out / f"{name}_metrics.csv")
+        record["trainers"][name] = entry
+        common.write_json(path, record)  # after every trainer: a call cut short keeps what finished
+        print(json.dumps({name: entry}), flush=True)
+    return record
+
+
+# --------------------------------------------------------------------------------------------- evaluate
+
+def _policies(out: pathlib.Path) -> dict[str, str]:
+    found = {p.stem: str(p) for p in sorted((out / "policies").glob("*.npz"))} if (out / "policies").is_dir() else {}
+    return {"committed": common.POLICY["slope"], **found}
+
+
+def evaluate(args, out: pathlib.Path) -> dict:
+    from mjx_digit import evaluation
+
+    lo, hi, step = sweeps.ANGLES[args.quick]
+    angles = sweeps.parse_angles(f"{lo},{hi},{step}")
+    sweep_sc = [evaluation.Scenario(terrain=f"slope:{a:g}") for a in angles]
+    groups = {g: v for g, (t, v) in sweeps.COT_GROUPS.items() if t == "slope"}
+    cot_specs = [s for v in groups.values() for s in v]
+    res_all = {"angles_deg": angles, "episodes": args.episodes, "seconds": args.seconds, "backends": list(common.backends(args)),
+               "paper_cot": {g: sweeps.PAPER_COT[g] for g in groups}, "policies": {}}
+    sweep_rows, cot_rows = [], []
+    for name, path in _policies(out).items():
+        entry = {"path": os.path.relpath(path, common.ROOT), "sweep": {}, "cot": {}}
+        for b in common.backends(args):
+            try:
+                res = evaluation.run(path, sweep_sc, args.episodes, args.seconds, backend=b, seed=args.seed, workers=args.workers)
+                cres = evaluation.run(path, [evaluation.Scenario(terrain=s) for s in cot_specs], args.episodes, args.seconds,
+                                      backend=b, seed=args.seed, workers=args.workers)
+            except ValueError as e:
+                common.fail(f"{path}: {e}")
+            per = [{"angle_deg": a} | res.summaries[i] | sweeps._extra(res.episodes, i) for i, a in enumerate(angles)]
+            entry["sweep"][b] = per
+            sweep_rows += [{"policy": name, "backend": b} | r for r in per]
+            pooled = {}
+            for g, specs in groups.items():
+                idx = [cot_specs.index(s) for s in specs]
+                m, sd, n = sweeps._pooled(np.asarray(cres.episodes["cot"])[idx])
+                pooled[g] = {"cot_mean": m, "cot_std": sd, "cot_n": n,
+                             "success_rate": float(np.mean(np.asarray(cres.episodes["success"])[idx]))}
+                cot_rows.append({"policy": name, "backend": b, "group": g} | pooled[g])
+            entry["cot"][b] = pooled
+        res_all["policies"][name] = entry
+        common.write_json(out / "results.json", res_all)
+    common.write_csv(out / "slope_sweep.csv", sweep_rows)
+    common.write_csv(out / "cot.csv", cot_rows)
+    _figure(res_all, out / "slope_sweep.png")
+    return res_all
+
+
+def _figure(res: dict, path) -> None:
+    fig, axes = common.figure(1, 2, figsize=(11, 4))
+    for name, entry in res["policies"].items():
+        for b, per in entry["sweep"].items():
+            a = [r["angle_deg"] for r in per]
+            axes[0].plot(a, [r["success_rate"] for r in per], sweeps.STYLE[b], marker="o", ms=3, label=f"{name} ({b})")
+            axes[1].plot(a, [r["distance_m_mean"] for r in per], sweeps.STYLE[b], marker="o", ms=3)
+    axes[0].set(xlabel="slope (deg)", ylabel="success rate", ylim=(-0.05, 1.05))
+    axes[1].set(xlabel="slope (deg)", ylabel="distance walked (m)")
+    axes[0].legend(fontsize=7)
+    common.save_figure(fig, path)
+
+
+# ---------------------------------------------------------------------------------------------- report
+
+def report(results_root) -> str:
+    folder = common.results_folder(results_root, FOLDER)
+    if folder is None:
+        return ""
+    d = pathlib.Path(results_root) / folder
+    lines = ["## Baselines: joint-space PPO and brax's ARS beside ours (Section V-A)", ""]
+    tr = json.load(open(d / "training.json")) if (d / "training.json").exists() else None
+    if tr:
+        lines += [f"Training on the slope task, each capped at {tr['minutes']:g} min (brax ARS: an env-step budget):", "",
+                  "| trainer | parameters | to >= 90 % survival (s) | env steps then | final survival | launch to end (s) |",
+                  "|---|---|---|---|---|---|"]
+        for name, e in tr["trainers"].items():
+            ts = e.get("to_survival", {})
+            lines.append(f"| {LABEL.get(name, name)} | {e.get('parameters', '-')} | "
+                         f"{_f(ts.get('wall_s'), 0) if ts.get('reached') else 'not reached'} | "
+                         f"{ts.get('env_steps') or '-'} | {_f(ts.get('final_survival'))} | {_f(e['launch_to_end_s'], 0)} |")
+        lines.append("")
+    res = json.load(open(d / "results.json")) if (d / "results.json").exists() else None
+    if res:
+        lines += [f"Slope sweep ({res['episodes']} episodes of {res['seconds']:g} s per angle), success rate:", ""]
+        angles = res["angles_deg"]
+        lines += ["| policy (backend) | " + " | ".join(f"{a:g}" for a in angles) + " |", "|---" * (len(angles) + 1) + "|"]
+        for name, e in res["policies"].items():
+            for b, per in e["sweep"].items():
+                lines.append(f"| {LABEL.get(name, name)} ({b}) | " + " | ".join(_f(r["success_rate"]) for r in per) + " |")
+        lines += ["", "Cost of transport (mean ± std over episodes; the paper: ours / its NN baseline):", "",
+                  "| policy (backend) | " + " | ".join(res["paper_cot"]) + " |", "|---" * (len(res["paper_cot"]) + 1) + "|"]
+        lines.append("| paper: linear / NN | " + " | ".join(f"{p[0][0]:.3f} / {p[1][0]:.3f}" if p[1] else f"{p[0][0]:.3f}"
+                                                         for p in res["paper_cot"].values()) + " |")
+        for name, e in res["policies"].items():
+            for b, per in e["cot"].items():
+                lines.append(f"| {LABEL.get(name, name)} ({b}) | " + " | ".join(
+                    f"{_f(per[g]['cot_mean'], 3)} ± {_f(per[g]['cot_std'], 3)}" for g in res["paper_cot"]) + " |")
+        lines += ["", f"![slope sweep]({folder}/slope_sweep.png)", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _f(x, digits=2) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    out = common.out_dir(args, FOLDER)
+    if args.stage in ("train", "all"):
+        train(args, out)
+    if args.stage in ("evaluate", "all"):
+        evaluate(args, out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
