@@ -1,5 +1,6 @@
 """Issue 15's last target row: the policies under dynamics they were not trained on (mass +-15 %, foot
-friction 0.5-1.2, +5 ms command delay), each policy on its own terrains, against the nominal dynamics.
+friction 0.5-1.2, +5 ms command delay), each policy on its own terrains, against the nominal dynamics; and
+under the robot's motor limits and contact stiffness, which the model idealises (actuator.py).
 
     python experiments/robustness.py                    # native MuJoCo, 16 episodes of 20 s per cell
     python experiments/robustness.py --quick            # 4 episodes of 5 s: a CPU look
@@ -31,6 +32,10 @@ SHIFTS = {  # label: evaluate --dynamics spec (randomize.parse_spec)
     "friction 1.2": "friction=1.2",
     "delay +5 ms": "delay_ms=5",
     "all worst": "mass=1.15,friction=0.5,delay_ms=5",
+    # the robot where the model idealises it (issue 15; actuator.py): Digit's motor limits, its stiffer contact
+    "Digit motors": "torque_speed=1,toe_coupling=1",
+    "contact 0.005 s": "contact_s=0.005",
+    "robot-like": "torque_speed=1,toe_coupling=1,contact_s=0.005,delay_ms=3",
 }
 TERRAINS = {"slope": ("slope:13", "slope:-13", "varying:10,-10,5,-5"), "stair": ("stairs:0.4,0.085", "stairs:0.4,-0.085"),
             "command": ("flat",)}

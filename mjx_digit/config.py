@@ -18,6 +18,10 @@ PASSIVE = ("shin", "tarsus")  # measured, unactuated leg joints (encoders), per 
 # Motor torque limits (N m) in ACTUATED order, both legs: the model's actuator ctrlrange
 # (tests/test_deploy.py checks they agree), for the robot side, which has no model to read them from.
 MOTOR_TORQUE_LIMIT = (126.7, 79.2, 216.9, 231.3, 80.0, 25.0)
+# Digit's leg motors at the joint (../shared/digit_facts.md, section 4: no-load motor speed / gear): rad/s at
+# which a motor's torque falls to zero; full torque up to half of it (actuator.py). Toe pitch and roll: the
+# toe motors' 11.5 rad/s (their linkage is near 1:1 about the stand pose).
+MOTOR_NO_LOAD_SPEED = (4.58, 7.33, 8.51, 8.51, 11.52, 11.52)
 
 
 def by_identity(fn):
@@ -249,6 +253,12 @@ class RandomizationConfig:
     push_force: tuple = (0.0, 150.0)  # N, U(lo, hi), for push_seconds, in a direction U(0, 360) deg
     push_seconds: float = 0.1
     push_window: tuple = (1.0, 6.5)  # s, when in the episode it starts, U(lo, hi)
+    # The robot's actuators and contact where the model idealises them (issue 15): the foot-ground contact's
+    # solref time constant U(lo, hi) (the model 0.02, a public Digit model 0.005), and Digit's motor limits
+    # (actuator.py: torque-speed envelope, toe pitch/roll diamond) on in every randomised rollout
+    contact_timeconst: tuple = (0.005, 0.02)
+    torque_speed: bool = True
+    toe_coupling: bool = True
 
 
 @dataclasses.dataclass(frozen=True)

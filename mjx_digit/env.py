@@ -187,7 +187,7 @@ def initial_qpos(env: Env, key):
 
 
 def nominal_dynamics(mx) -> randomize.Dynamics:
-    return randomize.nominal(mx.nbody, mx.nv, mx.pair_friction[0, 0])
+    return randomize.nominal(mx.nbody, mx.nv, mx.pair_friction[0, 0], mx.pair_solref[0, 0])
 
 
 def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None, dyn=None) -> EnvState:
@@ -266,7 +266,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
         mx = ground.window_model(mx, s.terrain, ground.feet_x(mx, s.data), env.terrain_cfg)
     d, work_abs, work_pos, pose = rollout.simulate_mjx(mx, s.data, jc, ix, env.ctrl, env.n_sub, s.pushes, t0, s.robot.rpy[2],
                                                        env.timestep, strength=s.dyn.strength, delay=s.dyn.delay_steps,
-                                                       jc_prev=s.jc_prev)
+                                                       jc_prev=s.jc_prev, motors=(s.dyn.torque_speed, s.dyn.toe_coupling))
     nan = ~(jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)))
     meas = state.measurement_from_mjx(ix, d)
     robot = state.from_measurement(meas, jnp, pose)

@@ -213,8 +213,8 @@ def _member_dynamics(scenarios, episodes: int, m, timestep: float):
     scenario has the model's dynamics (the episodes then run exactly as without)."""
     if all(not randomize.parse_spec(sc.dynamics) for sc in scenarios):
         return None
-    one = [randomize.from_spec(sc.dynamics, m.nbody, m.nv, float(m.pair_friction[0, 0]), timestep, envlib.OBS_SCALE_PRIOR)
-           for sc in scenarios]
+    one = [randomize.from_spec(sc.dynamics, m.nbody, m.nv, float(m.pair_friction[0, 0]), timestep, envlib.OBS_SCALE_PRIOR,
+                               float(m.pair_solref[0, 0])) for sc in scenarios]
     return randomize.Dynamics(*(np.repeat(np.stack(x), episodes, axis=0) for x in zip(*one)))
 
 

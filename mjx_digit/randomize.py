@@ -33,12 +33,16 @@ class Dynamics(NamedTuple):
     damping_scale: object  # (n_dof,) times dof_damping
     delay_steps: object  # () int32, simulation steps the joint command arrives late
     obs_noise: object  # (12,) std of the Gaussian noise added to each observation
+    contact_timeconst: object  # () s, time constant of the foot-ground contact (pair_solref[:, 0]; the model: 0.02)
+    torque_speed: object  # () 1.0: the motors' torque-speed envelope (actuator.py), 0.0: ideal torque sources
+    toe_coupling: object  # () 1.0: the toe motors' diamond of pitch/roll torques (actuator.py), 0.0: a box
 
 
-def nominal(n_body: int, n_dof: int, friction: float = 1.0) -> Dynamics:
-    """The model as it is (friction: the model's foot pairs' coefficient)."""
+def nominal(n_body: int, n_dof: int, friction: float = 1.0, timeconst: float = 0.02) -> Dynamics:
+    """The model as it is (friction, timeconst: the model's foot pairs' coefficient and solref time constant)."""
+    zero = jnp.asarray(0.0, jnp.float32)
     return Dynamics(jnp.ones(n_body), jnp.zeros((n_body, 3)), jnp.asarray(friction, jnp.float32), jnp.ones((2, 6)),
-                    jnp.ones(n_dof), jnp.asarray(0, jnp.int32), jnp.zeros(12))
+                    jnp.ones(n_dof), jnp.asarray(0, jnp.int32), jnp.zeros(12), jnp.asarray(timeconst, jnp.float32), zero, zero)
 
 
 def sample(key, n: int, cfg: RandomizationConfig, n_body: int, n_dof: int, obs_scale) -> Dynamics:
@@ -53,13 +57,19 @@ def sample(key, n: int, cfg: RandomizationConfig, n_body: int, n_dof: int, obs_s
         damping_scale=u(k[4], (n, n_dof), cfg.damping_scale),
         delay_steps=jax.random.randint(k[5], (n,), 0, cfg.max_delay_steps + 1),
         obs_noise=jnp.broadcast_to(cfg.obs_noise * jnp.asarray(obs_scale, jnp.float32), (n, 12)),
+        # (a key of its own, so the draws above are those of before these fields existed)
+        contact_timeconst=u(jax.random.fold_in(key, 7), (n,), cfg.contact_timeconst),
+        torque_speed=jnp.full((n,), float(cfg.torque_speed), jnp.float32),
+        toe_coupling=jnp.full((n,), float(cfg.toe_coupling), jnp.float32),
     )
 
 
 def apply(mx, dyn: Dynamics):
     """mjx.Model `mx` with one member's dynamics (the world body, index 0, keeps its zero mass)."""
     friction = mx.pair_friction.at[:, 0].set(jnp.broadcast_to(dyn.friction, mx.pair_friction.shape[:1]))
+    solref = mx.pair_solref.at[:, 0].set(jnp.broadcast_to(dyn.contact_timeconst, mx.pair_solref.shape[:1]))
     return mx.tree_replace({
+        "pair_solref": solref,
         "body_mass": mx.body_mass * dyn.mass_scale,
         "body_inertia": mx.body_inertia * dyn.mass_scale[:, None],
         "body_ipos": mx.body_ipos + jnp.asarray(dyn.com_offset).at[0].set(0.0),
@@ -89,6 +99,9 @@ SPEC_KEYS = {  # name: (what, lowest, highest)
     "damping": ("every joint's damping times this", 0.0, 10.0),
     "delay_ms": ("the joint command reaches the motors this much later (rounded up to whole 4 ms steps)", 0.0, 8.0),
     "obs_noise": ("Gaussian noise on each observation, std as a fraction of its spread while walking", 0.0, 2.0),
+    "contact_s": ("time constant of the foot-ground contact, s (the model: 0.02; a public Digit model: 0.005)", 0.002, 0.1),
+    "torque_speed": ("1: the motors' torque-speed envelope (actuator.py); 0: ideal torque sources", 0.0, 1.0),
+    "toe_coupling": ("1: the toe motors' diamond of pitch/roll torques (actuator.py); 0: independent limits", 0.0, 1.0),
 }
 
 
@@ -121,8 +134,9 @@ def parse_spec(spec: str) -> dict:
     return out
 
 
-def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: float, obs_scale) -> Dynamics:
-    """The Dynamics (NumPy) of a spec; keys not given keep the model's value (friction: its `friction`)."""
+def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: float, obs_scale, timeconst: float = 0.02) -> Dynamics:
+    """The Dynamics (NumPy) of a spec; keys not given keep the model's value (friction, timeconst: its foot
+    pairs' friction and solref time constant)."""
     import math
 
     import numpy as np
@@ -132,7 +146,9 @@ def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: flo
     return Dynamics(np.full(n_body, v.get("mass", 1.0), np.float32), np.zeros((n_body, 3), np.float32),
                     np.float32(v.get("friction", friction)), np.full((2, 6), v.get("strength", 1.0), np.float32),
                     np.full(n_dof, v.get("damping", 1.0), np.float32), np.int32(steps),
-                    (v.get("obs_noise", 0.0) * np.asarray(obs_scale, np.float32)).astype(np.float32))
+                    (v.get("obs_noise", 0.0) * np.asarray(obs_scale, np.float32)).astype(np.float32),
+                    np.float32(v.get("contact_s", timeconst)), np.float32(v.get("torque_speed", 0.0) >= 0.5),
+                    np.float32(v.get("toe_coupling", 0.0) >= 0.5))
 
 
 def apply_native(m, dyn: Dynamics):
@@ -149,5 +165,6 @@ def apply_native(m, dyn: Dynamics):
     offset[0] = 0.0
     out.body_ipos[:] = m.body_ipos + offset
     out.pair_friction[:, 0] = float(dyn.friction)
+    out.pair_solref[:, 0] = float(dyn.contact_timeconst)
     out.dof_damping[:] = m.dof_damping * np.asarray(dyn.damping_scale, np.float64)
     return out

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Callable, NamedTuple
 import mujoco
 import numpy as np
 
-from mjx_digit import disturbance, gait, ground, metrics, policy, state, terrain
+from mjx_digit import actuator, disturbance, gait, ground, metrics, policy, state, terrain
 from mjx_digit.config import ControlConfig, DeployConfig, StandConfig
 from mjx_digit.model import Indices, indices
 
@@ -53,13 +53,14 @@ def perturbed_stand(ix: Indices, noise, xp):
 
 
 def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes, t0, yaw, timestep: float,
-                 strength=None, delay=None, jc_prev=None):
+                 strength=None, delay=None, jc_prev=None, motors=None):
     """n_sub simulation steps of MJX under the joint command `jc` (PD + torso regulation each step), the
     pushes (disturbance.py) active from time t0 (s) on the torso, pointing from heading `yaw`.
     Returns (data, work_abs, work_pos, pose): the leg motors' work over the steps (J, metrics.power) and
     the Measurement at the start of the last step, ControlConfig.pose_lag old (pose_lag_steps).
     Dynamics randomisation (randomize.py): `strength` (2, 6) scales the motors' torques; with `jc_prev`,
-    the first `delay` steps still apply that previous command (a command delay)."""
+    the first `delay` steps still apply that previous command (a command delay); `motors` = (torque_speed,
+    toe_coupling) flags of actuator.apply (the robot's motor limits)."""
     import jax
     import jax.numpy as jnp
 
@@ -72,6 +73,8 @@ def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes,
         qd = d.qvel[ix.act_qvel]
         now = jc if jc_prev is None else jax.tree_util.tree_map(lambda new, old: jnp.where(i >= delay, new, old), jc, jc_prev)
         u = gait.joint_torques(now, d.qpos[ix.act_qpos], qd, d.qpos[3:7], d.qvel[3:6], limit, cfg, jnp)
+        if motors is not None:
+            u = actuator.apply(u, qd, motors[0], motors[1], jnp)
         if strength is not None:
             u = u * strength  # the motors' torque: the commanded one times their strength
         p_abs, p_pos = metrics.power(u, qd, jnp)
@@ -145,6 +148,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
 
     strength = None if dyn is None else np.asarray(dyn.strength, np.float64)
+    motors = None if dyn is None else (float(dyn.torque_speed), float(dyn.toe_coupling))
     delay = 0 if dyn is None else int(dyn.delay_steps)
     noise = None if dyn is None or not np.any(np.asarray(dyn.obs_noise)) else np.asarray(dyn.obs_noise, np.float64)
     rng = np.random.default_rng(np.frombuffer(np.asarray(qpos0, np.float64).tobytes(), np.uint32)) if noise is not None else None
@@ -177,10 +181,12 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
             if jc_new is not None:  # a command delay: the motors still hold the previous command (env.step)
                 ctl._jc = jc_prev if i < delay else jc_new
             u = ctl.torques(meas)
-            if strength is not None:
-                u = u * strength
             if stand is not None:
                 u = gait.joint_torques(stand, meas.motor_q, meas.motor_qd, meas.quat, meas.gyro, ix.ctrl_limit, cfg, np)
+            if motors is not None and (motors[0] or motors[1]):
+                u = actuator.apply(u, meas.motor_qd, motors[0], motors[1], np)
+            if strength is not None:
+                u = u * strength
             p_abs, p_pos = metrics.power(u, meas.motor_qd, np)
             work_abs, work_pos = work_abs + p_abs * dt, work_pos + p_pos * dt
             d.xfrc_applied[ix.torso_body, 0:3] = disturbance.force(pushes, t * cfg.control_dt + i * dt, robot.rpy[2], np)
