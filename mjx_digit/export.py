@@ -134,6 +134,12 @@ def _validate(arrays: Mapping[str, np.ndarray], expected_model_sha256: str | Non
     outside = np.argwhere((arrays["M"] != 0) & ~arrays["mask"])
     if outside.size:
         raise PolicyFileError(f"field 'M': non-zero entries outside 'mask' at (row, col) {outside.tolist()}")
+    check_provenance(arrays, expected_model_sha256)
+
+
+def check_provenance(arrays: Mapping[str, np.ndarray], expected_model_sha256: str | None) -> None:
+    """The fields every policy file carries about where it comes from (also mlp.py's): non-empty task and
+    version, a SHA-256 model hash (equal to the expected one, if given), a JSON config."""
     for key in ("task", "version"):
         if not str(arrays[key]):
             raise PolicyFileError(f"field {key!r}: empty string")

@@ -13,13 +13,12 @@ fields; :func:`write` validates what it writes and :func:`load` what it reads.
 
 from __future__ import annotations
 
-import json
 from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
 from mjx_digit import __version__
-from mjx_digit.export import PolicyFileError, _SHA256, read_npz, write_npz_atomic
+from mjx_digit.export import PolicyFileError, check_provenance, read_npz, write_npz_atomic
 
 KIND = "mlp-joint-space"
 OBS_DIM, ACTION_DIM = 49, 12  # joint_space.OBS_DIM, ACTION_DIM (that module needs JAX-free gait only)
@@ -131,16 +130,7 @@ def _check(arrays: Mapping[str, np.ndarray], expected_model_sha256: str | None) 
         width = w.shape[1]
     if width < ACTION_DIM:
         raise PolicyFileError(f"the last layer has {width} outputs, fewer than the {ACTION_DIM} actions")
-    sha = str(arrays["model_sha256"])
-    if not _SHA256.fullmatch(sha):
-        raise PolicyFileError(f"field 'model_sha256': {sha!r} is not a lowercase hex SHA-256")
-    if expected_model_sha256 is not None and sha != expected_model_sha256:
-        raise PolicyFileError(f"field 'model_sha256': the policy was trained on model {sha}, "
-                              f"but the model in use is {expected_model_sha256}")
-    try:
-        json.loads(str(arrays["config"]))
-    except json.JSONDecodeError as error:
-        raise PolicyFileError(f"field 'config': not valid JSON ({error})") from None
+    check_provenance(arrays, expected_model_sha256)
 
 
 def write(path: str, *, weights, activation: str, obs_mean, obs_std, obs_names, q_nominal, action_scale, pd_kp, pd_kd,
