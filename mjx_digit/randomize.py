@@ -165,6 +165,8 @@ def apply_native(m, dyn: Dynamics):
     offset[0] = 0.0
     out.body_ipos[:] = m.body_ipos + offset
     out.pair_friction[:, 0] = float(dyn.friction)
-    out.pair_solref[:, 0] = float(dyn.contact_timeconst)
+    tc = float(dyn.contact_timeconst)
+    # the Dynamics carries float32: the model's own time constant (the nominal draw) stays the float64 it is
+    out.pair_solref[:, 0] = np.where(np.float32(m.pair_solref[:, 0]) == np.float32(tc), m.pair_solref[:, 0], tc)
     out.dof_damping[:] = m.dof_damping * np.asarray(dyn.damping_scale, np.float64)
     return out

@@ -70,3 +70,11 @@ def test_robot_motor_limits_act_alike_in_mjx_and_native():
         assert (r.episodes["success"] == 1).all(), b
         assert (r.episodes["distance_m"] > 0.3).all(), (b, r.episodes["distance_m"])
     np.testing.assert_allclose(got["mjx"].episodes["distance_m"], got["mujoco"].episodes["distance_m"], atol=0.1)
+
+
+def test_the_nominal_shift_leaves_the_native_model_exactly_as_it_is():
+    m = model.load_mj_model("hfield")
+    nominal = randomize.from_spec("", m.nbody, m.nv, float(m.pair_friction[0, 0]), 0.004, np.ones(12), float(m.pair_solref[0, 0]))
+    out = randomize.apply_native(m, nominal)
+    for field in ("pair_solref", "pair_friction", "body_mass", "body_inertia", "body_ipos", "dof_damping"):
+        np.testing.assert_array_equal(getattr(out, field), getattr(m, field), err_msg=field)
