@@ -44,7 +44,9 @@ TRAINERS = {
     "brax-ars-default": ("brax-ars", "default", "smoke"),
     "brax-ars-batch": ("brax-ars", "full", "smoke"),
 }
-BRAX_ARS_STEPS = 60_000_000  # brax-ARS's env-step budget (about ARS's 7.5 minutes at its measured speed)
+# brax-ARS's env-step budgets (it takes no time cap): guesses of what fits the other trainers' 7.5 minutes on
+# one GPU (brax's defaults roll out 120 episodes at a time, so each step is latency-bound), not measured yet
+BRAX_ARS_STEPS = {"brax-ars-default": 20_000_000, "brax-ars-batch": 60_000_000}
 SURVIVAL = 0.9
 FOLDER = "baselines"
 LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, joint space (brax)",
@@ -137,7 +139,7 @@ def train(args, out: pathlib.Path) -> dict:
         cmd = [sys.executable, "-m", "mjx_digit.train", "--algo", algo, "--task", "slope", "--preset", preset,
                "--run-dir", str(run_dir), "--seed", str(args.seed)]
         if algo == "brax-ars":
-            cmd += [] if args.quick else ["--timesteps", str(BRAX_ARS_STEPS)]
+            cmd += [] if args.quick else ["--timesteps", str(BRAX_ARS_STEPS[name])]
         else:
             cmd += ["--max-minutes", str(args.minutes)] + ([] if args.quick or algo != "ars" else ["--iterations", "1000"])
         t0 = time.perf_counter()
