@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import ars, disturbance, export, gait, ground, joint_space, metrics, policy, randomize, rollout, state, terrain
+from mjx_digit import ars, disturbance, export, gait, ground, joint_space, metrics, mlp, policy, randomize, rollout, state, terrain
 from mjx_digit.config import (PRESETS, ControlConfig, EnvConfig, EvalConfig, JointSpaceConfig, RandomizationConfig, StandConfig,
                               TerrainConfig, control_config)
 from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_mjx
@@ -231,7 +231,6 @@ def act(env: Env, M, obs, mean, std, offset):
     """The policy's action: the linear policy (walk, stand: M (5, 12), offset (5,)) or, for the joint
     controller, the MLP (M: its layers ((W, b), ...), mean/std its normaliser, offset unused)."""
     if env.controller == "joint":
-        from mjx_digit import mlp
         return mlp.forward(M, env.joint.activation, mean, std, obs, jnp)
     return policy.act(M, obs, mean, std, offset, env.ctrl, jnp)
 
