@@ -243,9 +243,10 @@ def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, res
         stream.write(f"{run_dir}: finished already ({status['env_steps']:,} env steps); policy {policy_path}\n")
         return policy_path
     started = time.perf_counter()
-    key_obs = np.asarray(jax.vmap(benv.reset)(jax.random.split(jax.random.PRNGKey(seed + 1), 4)).obs)
     if algo == "ppo":
-        steps = _run_ppo(benv, settings, run_dir, seed, resume, started, max_seconds, config_json, policy_path, key_obs, stream)
+        # observations of a few resets: the export checks the file's network against brax's policy on them
+        check_obs = np.asarray(jax.vmap(benv.reset)(jax.random.split(jax.random.PRNGKey(seed + 1), 4)).obs)
+        steps = _run_ppo(benv, settings, run_dir, seed, resume, started, max_seconds, config_json, policy_path, check_obs, stream)
     else:
         if resume and not status.get("finished"):
             print(f"note: {run_dir}: brax's ARS cannot continue a run (it takes no starting parameters): starting it "
