@@ -205,7 +205,7 @@ def episode_success(kind: str, x: float, ep: dict, default_speed: float, seconds
 
 
 def make_evaluate(policy_file: str, backend: str, episodes: int, seconds: float, seed: int, workers: int,
-                  clock: dict, log=print):
+                  clock: dict, log=print, max_batch: int = 4096):
     """The `evaluate` of `bisect` for one policy and backend: one evaluation.run per ground per call."""
     import numpy as np
 
@@ -224,7 +224,7 @@ def make_evaluate(policy_file: str, backend: str, episodes: int, seconds: float,
             # every step of a ground batches at most both ends of its kinds: one MJX compile per ground
             n_kinds = sum(1 for kind in KINDS if KINDS[kind].ground == ground)
             res = evaluation.run(policy_file, scs, episodes, seconds, backend=backend, seed=seed, workers=workers,
-                                 min_batch=2 * n_kinds * episodes)
+                                 min_batch=min(max_batch, 2 * n_kinds * episodes), max_batch=max_batch)
             clock["wall_s"] += res.wall_s
             for s, k in enumerate(keys):
                 ep = {m: v[s] for m, v in res.episodes.items()}
@@ -449,6 +449,8 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=None, help="bisection steps after the end check (default 6, quick 2)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per point (default 16, quick 2)")
     p.add_argument("--seconds", type=float, default=None, help="episode length (default 20, quick 4)")
+    p.add_argument("--max-batch", type=int, default=4096,
+                   help="MJX: members per compiled batch (a CPU: 32; 128 episodes of 20 s hang there, BENCHMARKS.md)")
     p.add_argument("--threshold", type=float, default=THRESHOLD, help="success rate a point needs (default 0.8)")
     p.add_argument("--parallel", action="store_true",
                    help="bisect every policy x backend at once (threads; native episodes on --workers processes each)")
@@ -515,6 +517,8 @@ def main(argv=None) -> int:
         common.fail(f"--threshold {args.threshold}: must be in (0, 1]")
     if args.workers < 1:
         common.fail(f"--workers {args.workers}: at least 1")
+    if args.max_batch < 1:
+        common.fail(f"--max-batch {args.max_batch}: at least 1")
     files = {pol: common.POLICY.get(pol, pol) for pol in policies}
     from mjx_digit import evaluation
 
@@ -548,7 +552,8 @@ def main(argv=None) -> int:
         entry = res["policies"][pol]
         print(f"{pol} ({backend}): bisecting {', '.join(kinds)}", flush=True)
         clock = {"wall_s": 0.0}
-        evaluate, task = make_evaluate(files[pol], backend, episodes, seconds, args.seed, args.workers, clock)
+        evaluate, task = make_evaluate(files[pol], backend, episodes, seconds, args.seed, args.workers, clock,
+                                       max_batch=args.max_batch)
         found = bisect(brackets, steps, evaluate, args.threshold)
         with lock:
             entry["task"] = task
