@@ -110,6 +110,7 @@ def test_tiny_run(tmp_path):
     ["--kinds", "incline", "--bracket", "incline=0,45"],
     ["--steps", "0"],
     ["--episodes", "0"],
+    ["--max-batch", "0"],
 ])
 def test_bad_input(tmp_path, args):
     out = tmp_path / "out"
