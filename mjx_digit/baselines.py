@@ -159,16 +159,25 @@ def export_mlp(path: str, make_policy, params, env: envlib.Env, task: str, confi
               task=task, model_hash=model_sha256(), config_json=config_json)
 
 
-def export_linear(path: str, params, env: envlib.Env, task: str, config_json: str) -> None:
-    """Write brax-ARS's linear policy (obs_norm @ W) as one of ours: M = W^T, dense mask."""
+def export_linear(path: str, make_policy, params, normalized: bool, env: envlib.Env, task: str, config_json: str,
+                  check_obs=None) -> None:
+    """Write brax-ARS's linear policy (obs_norm @ W) as one of ours: M = W^T, dense mask. `normalized`: whether
+    brax's policy normalised its observations (without, brax still updates the normaliser's statistics but
+    does not use them: the export then has mean 0, std 1). Checked against brax's policy on `check_obs`."""
     normalizer, W = params
     W = np.asarray(W, np.float64)
     if W.shape != (policy.OBS_DIM, policy.ACTION_DIM):
         raise RuntimeError(f"brax-ARS's policy is {W.shape}, expected ({policy.OBS_DIM}, {policy.ACTION_DIM})")
-    if hasattr(normalizer, "mean"):
+    if normalized:
         mean, std = np.asarray(normalizer.mean, np.float64), np.asarray(normalizer.std, np.float64)
     else:
         mean, std = np.zeros(policy.OBS_DIM), np.ones(policy.OBS_DIM)
+    if check_obs is not None:
+        want = np.asarray(make_policy(params)(jnp.asarray(check_obs), jax.random.PRNGKey(0))[0])
+        got = ((np.asarray(check_obs, np.float64) - mean) / std) @ W
+        err = float(np.max(np.abs(want - got)))
+        if not err < 1e-4 * max(1.0, float(np.max(np.abs(want)))):
+            raise RuntimeError(f"the exported linear policy differs from brax's by {err:.2e}")
     offset = policy.action_offset(task, env.ctrl, env.env.terrain_speed)
     export.export_policy(path, M=W.T, mask=np.ones((policy.ACTION_DIM, policy.OBS_DIM), bool), obs_mean=mean,
                          obs_std=np.maximum(std, 1e-6), task=task, config_json=config_json, model_hash=model_sha256(),
@@ -243,15 +252,15 @@ def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, res
         stream.write(f"{run_dir}: finished already ({status['env_steps']:,} env steps); policy {policy_path}\n")
         return policy_path
     started = time.perf_counter()
+    # observations of a few resets: the export checks the file's policy against brax's own on them
+    check_obs = np.asarray(jax.vmap(benv.reset)(jax.random.split(jax.random.PRNGKey(seed + 1), 4)).obs)
     if algo == "ppo":
-        # observations of a few resets: the export checks the file's network against brax's policy on them
-        check_obs = np.asarray(jax.vmap(benv.reset)(jax.random.split(jax.random.PRNGKey(seed + 1), 4)).obs)
         steps = _run_ppo(benv, settings, run_dir, seed, resume, started, max_seconds, config_json, policy_path, check_obs, stream)
     else:
         if resume and not status.get("finished"):
             print(f"note: {run_dir}: brax's ARS cannot continue a run (it takes no starting parameters): starting it "
                   "again from zero", file=sys.stderr)
-        steps = _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, stream)
+        steps = _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, check_obs, stream)
     finished = steps >= settings["num_timesteps"]
     _atomic_json(status_path, {"finished": finished, "env_steps": steps, "num_timesteps": settings["num_timesteps"],
                                "wall_s": round(time.perf_counter() - started, 3)})
@@ -286,12 +295,13 @@ def _run_ppo(benv, settings, run_dir, seed, resume, started, max_seconds, config
     return done["steps"]
 
 
-def _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, stream) -> int:
+def _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, check_obs, stream) -> int:
     _brax_compat()
     from brax.training.agents.ars import train as brax_ars
 
     log = _Log(run_dir, 0, started, None, stream)
-    _, params, _ = brax_ars.train(benv, episode_length=benv.episode_length, seed=seed, progress_fn=log, **settings)
-    export_linear(policy_path, params, benv.env, benv.env.task, config_json)
+    make_policy, params, _ = brax_ars.train(benv, episode_length=benv.episode_length, seed=seed, progress_fn=log, **settings)
+    export_linear(policy_path, make_policy, params, settings["normalize_observations"], benv.env, benv.env.task, config_json,
+                  check_obs)
     rows = list(csv.DictReader(open(log.path))) if os.path.exists(log.path) else []
     return int(float(rows[-1]["env_steps"])) if rows else settings["num_timesteps"]

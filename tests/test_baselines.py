@@ -279,3 +279,26 @@ def test_baselines_report_and_bad_trainer(tmp_path):
     with pytest.raises(SystemExit) as e:
         exp.parse_args(["train", "--trainers", "ars,sac"])
     assert e.value.code == 2
+
+
+@pytest.mark.parametrize("normalized", [True, False])
+def test_brax_ars_export_uses_the_normaliser_only_where_brax_did(tmp_path, normalized):
+    """brax's ARS updates its normaliser's statistics even with normalize_observations off, but does not use
+    them then: the export must follow what the policy computed (checked against brax's own policy)."""
+    from brax.training.acme import running_statistics
+    from brax.training.agents.ars import networks as ars_networks
+
+    benv = brax_env.DigitEnv("slope", controller="walk", episode_seconds=0.1)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(16, 12)).astype(np.float32)
+    stats = running_statistics.update(running_statistics.init_state(jax.ShapeDtypeStruct((12,), jnp.float32)),
+                                      jnp.asarray(obs * 3.0 + 1.0))
+    net = ars_networks.make_policy_network(12, 5, running_statistics.normalize if normalized else (lambda x, y: x))
+    make_policy = ars_networks.make_inference_fn(net)
+    W = jnp.asarray(rng.normal(0, 0.1, (12, 5)).astype(np.float32))
+    path = str(tmp_path / "p.npz")
+    baselines.export_linear(path, make_policy, (stats, W), normalized, benv.env, "slope", "{}", check_obs=obs)
+    pol = export.load_policy(path)
+    want = np.asarray(make_policy((stats, W))(jnp.asarray(obs), None)[0])
+    np.testing.assert_allclose(pol.act(obs), want, rtol=1e-4, atol=1e-5)
+    assert np.allclose(pol.obs_mean, 0.0) != normalized
