@@ -320,7 +320,10 @@ BASELINE_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "full": {"num_timesteps": 60_000_000, "num_envs": 4096, "batch_size": 1024, "num_minibatches": 32,
                  "unroll_length": 20, "num_updates_per_batch": 4, "learning_rate": 3e-4, "entropy_cost": 1e-2,
                  "discounting": 0.97, "reward_scaling": 0.1, "num_evals": 20, "num_eval_envs": 1024,
-                 "normalize_observations": True, "max_grad_norm": 1.0, "episode_seconds": 7.5},
+                 "normalize_observations": True, "max_grad_norm": 1.0, "episode_seconds": 7.5,
+                 # brax's auto-reset returns an environment to its first state (the same terrain): new terrains
+                 # and initial states for every environment between evaluations
+                 "num_resets_per_eval": 1},
         "smoke": {"num_timesteps": 1_600, "num_envs": 8, "batch_size": 8, "num_minibatches": 2, "unroll_length": 5,
                   "num_updates_per_batch": 1, "learning_rate": 3e-4, "entropy_cost": 1e-2, "discounting": 0.97,
                   "reward_scaling": 0.1, "num_evals": 2, "num_eval_envs": 8, "normalize_observations": True,
