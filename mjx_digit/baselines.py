@@ -159,7 +159,7 @@ def export_mlp(path: str, make_policy, params, env: envlib.Env, task: str, confi
               task=task, model_hash=model_sha256(), config_json=config_json)
 
 
-def export_linear(path: str, make_policy, params, normalized: bool, env: envlib.Env, task: str, config_json: str,
+def export_linear(path: str, make_policy, params, normalized: bool, env: envlib.Env, offset, task: str, config_json: str,
                   check_obs=None) -> None:
     """Write brax-ARS's linear policy (obs_norm @ W) as one of ours: M = W^T, dense mask. `normalized`: whether
     brax's policy normalised its observations (without, brax still updates the normaliser's statistics but
@@ -178,7 +178,6 @@ def export_linear(path: str, make_policy, params, normalized: bool, env: envlib.
         err = float(np.max(np.abs(want - got)))
         if not err < 1e-4 * max(1.0, float(np.max(np.abs(want)))):
             raise RuntimeError(f"the exported linear policy differs from brax's by {err:.2e}")
-    offset = policy.action_offset(task, env.ctrl, env.env.terrain_speed)
     export.export_policy(path, M=W.T, mask=np.ones((policy.ACTION_DIM, policy.OBS_DIM), bool), obs_mean=mean,
                          obs_std=np.maximum(std, 1e-6), task=task, config_json=config_json, model_hash=model_sha256(),
                          extras=envlib.export_fields(env, offset))
@@ -301,7 +300,7 @@ def _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_pa
 
     log = _Log(run_dir, 0, started, None, stream)
     make_policy, params, _ = brax_ars.train(benv, episode_length=benv.episode_length, seed=seed, progress_fn=log, **settings)
-    export_linear(policy_path, make_policy, params, settings["normalize_observations"], benv.env, benv.env.task, config_json,
-                  check_obs)
+    export_linear(policy_path, make_policy, params, settings["normalize_observations"], benv.env, benv.offset, benv.env.task,
+                  config_json, check_obs)
     rows = list(csv.DictReader(open(log.path))) if os.path.exists(log.path) else []
     return int(float(rows[-1]["env_steps"])) if rows else settings["num_timesteps"]

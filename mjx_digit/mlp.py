@@ -19,9 +19,9 @@ import numpy as np
 
 from mjx_digit import __version__
 from mjx_digit.export import PolicyFileError, check_provenance, read_npz, write_npz_atomic
+from mjx_digit.joint_space import ACTION_DIM, OBS_DIM  # (NumPy only, like this module)
 
 KIND = "mlp-joint-space"
-OBS_DIM, ACTION_DIM = 49, 12  # joint_space.OBS_DIM, ACTION_DIM (that module needs JAX-free gait only)
 ACTIVATIONS = ("swish", "relu", "tanh", "elu")
 
 FIELDS: dict[str, tuple[tuple[int, ...] | None, str]] = {

@@ -297,7 +297,7 @@ def test_brax_ars_export_uses_the_normaliser_only_where_brax_did(tmp_path, norma
     make_policy = ars_networks.make_inference_fn(net)
     W = jnp.asarray(rng.normal(0, 0.1, (12, 5)).astype(np.float32))
     path = str(tmp_path / "p.npz")
-    baselines.export_linear(path, make_policy, (stats, W), normalized, benv.env, "slope", "{}", check_obs=obs)
+    baselines.export_linear(path, make_policy, (stats, W), normalized, benv.env, benv.offset, "slope", "{}", check_obs=obs)
     pol = export.load_policy(path)
     want = np.asarray(make_policy((stats, W))(jnp.asarray(obs), None)[0])
     np.testing.assert_allclose(pol.act(obs), want, rtol=1e-4, atol=1e-5)
