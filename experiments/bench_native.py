@@ -24,6 +24,9 @@ import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+# Native simulation only: the terrain draws that go through JAX stay on the CPU, so N processes on a GPU host
+# do not each open the accelerator (16 of them beside a trainer ran it out of memory).
+os.environ.setdefault("JAX_PLATFORMS", "cpu")
 TERRAINS = {"slope": "train:slope", "stair": "train:stair", "command": "flat"}
 
 
