@@ -389,10 +389,11 @@ def report(results_root: pathlib.Path) -> str:
 
 
 def merge(docs: list[dict]) -> dict:
-    """One results document from runs of the same configuration in different backends (e.g. MJX on a GPU
-    host, native MuJoCo elsewhere): the union of their backends' columns (a run may cover fewer policies
-    or kinds; its missing cells stay empty). ValueError if the runs differ in sizes, threshold, seed or the
-    bracket of a kind both have."""
+    """One results document from runs of the same configuration (e.g. MJX on a GPU host, native MuJoCo
+    elsewhere, or one backend's kinds split over two machines): the union of their cells (a run may cover
+    fewer policies, kinds or backends; missing cells stay empty). ValueError if the runs differ in sizes,
+    threshold, seed or the bracket of a kind both have, or if two runs measured the same cell (policy, kind,
+    backend)."""
     same = ("steps", "episodes", "seconds", "threshold", "seed", "quick")
     first = docs[0]
     for d in docs[1:]:
@@ -400,14 +401,20 @@ def merge(docs: list[dict]) -> dict:
         diff += [f"the bracket of {k}" for k in set(d["kinds"]) & set(first["kinds"]) if d["brackets"][k] != first["brackets"][k]]
         if diff:
             raise ValueError(f"the runs differ in {', '.join(diff)}: only runs of one configuration merge")
-        if set(d["backends"]) & set(first["backends"]):
-            raise ValueError(f"both runs have backend(s) {sorted(set(d['backends']) & set(first['backends']))}")
+    for i, a in enumerate(docs):
+        for b in docs[i + 1:]:
+            clash = sorted(f"{pol}/{k}/{backend}" for pol, entry in b["policies"].items() if pol in a["policies"]
+                           for k, per_backend in entry["limits"].items() for backend in per_backend
+                           if backend in a["policies"][pol]["limits"].get(k, {}))
+            if clash:
+                raise ValueError(f"two runs measured the same limits ({', '.join(clash[:4])}"
+                                 f"{', ...' if len(clash) > 4 else ''}): a backend merges only over disjoint kinds")
     out = json.loads(json.dumps(first))
     for d in docs[1:]:
         out["kinds"] = [k for k in KINDS if k in out["kinds"] or k in d["kinds"]]
         for key in ("brackets", "success", "units", "paper"):
             out[key] = {**d.get(key, {}), **out.get(key, {})}
-        out["backends"] += d["backends"]
+        out["backends"] += [b for b in d["backends"] if b not in out["backends"]]
         out["complete"] = bool(out.get("complete")) and bool(d.get("complete"))
         out["command"] += " ; " + d["command"]
         out["total_wall_s"] = max(out.get("total_wall_s") or 0.0, d.get("total_wall_s") or 0.0)
@@ -415,7 +422,8 @@ def merge(docs: list[dict]) -> dict:
             mine = out["policies"].setdefault(pol, json.loads(json.dumps(entry)) | {"wall_s": {}, "limits_by_backend": [],
                                                                                    "limits": {k: {} for k in entry["limits"]}})
             mine["task"] = mine.get("task") or entry.get("task")
-            mine["wall_s"].update(entry["wall_s"])
+            for backend, seconds in entry["wall_s"].items():  # one backend in two runs: its seconds add up
+                mine["wall_s"][backend] = round(mine["wall_s"].get(backend, 0.0) + seconds, 1)
             mine["limits_by_backend"] += [b for b in entry["limits_by_backend"] if b not in mine["limits_by_backend"]]
             for k, per_backend in entry["limits"].items():
                 mine["limits"].setdefault(k, {}).update(per_backend)

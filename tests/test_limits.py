@@ -97,8 +97,15 @@ def test_tiny_run(tmp_path):
     assert merged["backends"] == ["mjx", "mujoco"] and merged["policies"]["slope"]["limits_by_backend"] == ["mjx", "mujoco"]
     assert set(merged["policies"]["slope"]["limits"]["incline"]) == {"mjx", "mujoco"}
     assert "slope (mjx)" in (merged_dir / "table.md").read_text()
-    with pytest.raises(ValueError, match="both runs have"):
+    with pytest.raises(ValueError, match="measured the same limits"):
         limits.merge([res, res])
+    # one backend's kinds measured in two runs (e.g. the terrain kinds on a GPU, the speed kinds on a CPU)
+    third = json.loads(json.dumps(other).replace('"incline"', '"decline"'))
+    both = limits.merge([merged, third])
+    assert both["backends"] == ["mjx", "mujoco"] and both["kinds"] == ["incline", "decline"]
+    assert set(both["policies"]["slope"]["limits"]["decline"]) == {"mjx"}
+    assert both["policies"]["slope"]["limits"]["incline"] == merged["policies"]["slope"]["limits"]["incline"]
+    assert both["policies"]["slope"]["wall_s"]["mjx"] == pytest.approx(2 * other["policies"]["slope"]["wall_s"]["mjx"], abs=0.1)
     with pytest.raises(ValueError, match="differ in episodes"):
         limits.merge([res, other | {"episodes": 3}])
 
