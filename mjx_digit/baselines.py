@@ -145,7 +145,10 @@ def export_mlp(path: str, make_policy, params, env: envlib.Env, task: str, confi
     mean, std = np.asarray(normalizer.mean, np.float64), np.asarray(normalizer.std, np.float64)
     if check_obs is not None:
         inference = make_policy((normalizer, policy_params), deterministic=True)
-        want = np.asarray(jax.vmap(lambda o: inference(o, jax.random.PRNGKey(0))[0])(jnp.asarray(check_obs)))
+        # float32 matrix products at full precision: on an H100/H200 the default runs them in TF32, whose
+        # 1e-3 relative rounding (1.5e-4 in the actions, seen on an H200) is the card's, not the export's
+        with jax.default_matmul_precision("highest"):
+            want = np.asarray(jax.vmap(lambda o: inference(o, jax.random.PRNGKey(0))[0])(jnp.asarray(check_obs)))
         got = mlp.forward([(w.astype(np.float64), b.astype(np.float64)) for w, b in layers], env.joint.activation,
                           mean, std, np.asarray(check_obs, np.float64), np)
         err = float(np.max(np.abs(want - got)))
