@@ -234,8 +234,10 @@ def report(results_root) -> str:
                   "|---|---|---|---|---|---|"]
         for name, e in tr["trainers"].items():
             ts = e.get("to_survival", {})
-            lines.append(f"| {LABEL.get(name, name)} | {e.get('parameters', '-')} | "
-                         f"{_f(ts.get('wall_s'), 0) if ts.get('reached') else 'not reached'} | "
+            reached = _f(ts.get('wall_s'), 0) if ts.get('reached') else 'not reached'
+            if e.get("exit_code"):  # a trainer that crashed is not one that failed to learn
+                reached += f" (the run failed: exit {e['exit_code']}, `{name}.log`)"
+            lines.append(f"| {LABEL.get(name, name)} | {e.get('parameters', '-')} | {reached} | "
                          f"{ts.get('env_steps') or '-'} | {_f(ts.get('final_survival'))} | {_f(e['launch_to_end_s'], 0)} |")
         lines.append("")
     res = json.load(open(d / "results.json")) if (d / "results.json").exists() else None

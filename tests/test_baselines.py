@@ -268,13 +268,16 @@ def test_baselines_report_and_bad_trainer(tmp_path):
     d = tmp_path / "baselines"
     d.mkdir()
     json.dump({"minutes": 7.5, "trainers": {"ppo": {"parameters": 8000, "launch_to_end_s": 480.0, "to_survival": {
-        "reached": True, "wall_s": 300.0, "env_steps": 123, "final_survival": 0.97}}}}, open(d / "training.json", "w"))
+        "reached": True, "wall_s": 300.0, "env_steps": 123, "final_survival": 0.97}},
+        "ars": {"parameters": 13, "launch_to_end_s": 10.0, "exit_code": 1, "to_survival": {"reached": False}}}},
+        open(d / "training.json", "w"))
     sweep = [{"angle_deg": a, "success_rate": s, "distance_m_mean": 1.0} for a, s in ((-10, 0.5), (10, 1.0))]
     json.dump({"angles_deg": [-10, 10], "episodes": 2, "seconds": 4.0, "paper_cot": {"slope": [[0.17, 0.03], [0.26, 0.02]]},
                "policies": {"ppo": {"sweep": {"mjx": sweep}, "cot": {"mjx": {"slope": {"cot_mean": 0.3, "cot_std": 0.01}}}}}},
               open(d / "results.json", "w"))
     text = exp.report(tmp_path)
     assert "PPO, MLP 2x64" in text and "| 8000 | 300 | 123 | 0.97 |" in text
+    assert "| 13 | not reached (the run failed: exit 1, `ars.log`) |" in text
     assert "| 0.50 | 1.00 |" in text and "0.300 ± 0.010" in text and "0.170 / 0.260" in text
     with pytest.raises(SystemExit) as e:
         exp.parse_args(["train", "--trainers", "ars,sac"])
