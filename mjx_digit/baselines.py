@@ -32,8 +32,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import brax_env, env as envlib, export, joint_space, mlp, policy
-from mjx_digit.config import BASELINE_PRESETS, JointSpaceConfig, StandConfig
+from mjx_digit import brax_env, env as envlib, export, joint_space, mlp, policy, runlog
+from mjx_digit.config import BASELINE_PRESETS, StandConfig
 from mjx_digit.model import indices, model_sha256
 
 COLUMNS = ("env_steps", "wall_s", "return_mean", "survival_rate", "distance_mean", "episode_length_mean")
@@ -71,13 +71,6 @@ def preset(algo: str, name: str) -> dict[str, Any]:
     return dict(presets[name])
 
 
-def _atomic_json(path: str, value) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w") as f:
-        json.dump(value, f, indent=2)
-    os.replace(tmp, path)
-
-
 def _read_json(path: str):
     try:
         with open(path) as f:
@@ -94,18 +87,8 @@ class _Log:
         self.step0, self.started, self.max_seconds, self.stream = step0, started, max_seconds, stream
         if step0 == 0 and os.path.exists(self.path):
             os.unlink(self.path)
-        self._rows_after(step0)
-
-    def _rows_after(self, step: int) -> None:
-        """Drop rows logged past the restored checkpoint (a kill between a row and its checkpoint)."""
-        if not os.path.exists(self.path):
-            return
-        with open(self.path, newline="") as f:
-            rows = [r for r in csv.DictReader(f) if float(r["env_steps"]) <= step]
-        with open(self.path, "w", newline="") as f:
-            w = csv.DictWriter(f, COLUMNS)
-            w.writeheader()
-            w.writerows(rows)
+        # rows logged past the restored checkpoint (a kill between a row and its checkpoint) are redone
+        runlog.keep_rows(self.path, COLUMNS, lambda row: float(row["env_steps"]) <= step0)
 
     def __call__(self, steps: int, metrics: Mapping[str, Any]) -> None:
         if "eval/episode_reward" not in metrics:
@@ -246,7 +229,7 @@ def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, res
                                 "trainer, preset or settings); use a new run directory")
     elif resume:
         raise BaselineError(f"--resume: {run_dir} holds no run (no config.json)")
-    _atomic_json(config_path, record)
+    runlog.write_json_atomic(config_path, record)
     with open(config_path) as f:
         config_json = f.read()
     status = _read_json(status_path) if os.path.exists(status_path) else {}
@@ -264,7 +247,7 @@ def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, res
                   "again from zero", file=sys.stderr)
         steps = _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, check_obs, stream)
     finished = steps >= settings["num_timesteps"]
-    _atomic_json(status_path, {"finished": finished, "env_steps": steps, "num_timesteps": settings["num_timesteps"],
+    runlog.write_json_atomic(status_path, {"finished": finished, "env_steps": steps, "num_timesteps": settings["num_timesteps"],
                                "wall_s": round(time.perf_counter() - started, 3)})
     return policy_path
 

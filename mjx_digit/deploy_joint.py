@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjx_digit import export, joint_space, mlp
+from mjx_digit import joint_space, mlp
 from mjx_digit.config import ControlConfig, DeployConfig, EnvConfig, JointSpaceConfig, control_config
 from mjx_digit.deploy import Controller, MotorCommand
 
@@ -42,9 +42,9 @@ class JointController(Controller):
 
     @classmethod
     def from_npz(cls, path: str, **kwargs) -> "JointController":
-        """A controller for an MLP policy file (mlp.load: every field checked, the model hash and the
-        observation's layout compared with this package's). Raises export.PolicyFileError."""
-        pol = mlp.load(str(path), expected_model_sha256=export.model_sha256(), expected_obs_names=joint_space.OBS_NAMES)
+        """A controller for an MLP policy file (mlp.load_checked: every field checked, the model hash, the
+        observation's layout and the PD gains compared with this package's). Raises export.PolicyFileError."""
+        pol = mlp.load_checked(str(path))
         joint = JointSpaceConfig(action_scale=tuple(float(v) for v in pol.action_scale),
                                  clock_frequency=pol.clock_frequency, activation=pol.activation)
         return cls(pol.weights, pol.obs_mean, pol.obs_std, pol.q_nominal, joint, control_config(pol.task), pol.task, **kwargs)

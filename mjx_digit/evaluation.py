@@ -82,16 +82,10 @@ def checked_policy(path: str):
 def _mlp_policy(name: str) -> Policy:
     """The joint-space baseline's MLP file (mlp.py), checked against this model and controller."""
     from mjx_digit import joint_space, mlp
-    from mjx_digit.config import StandConfig
     from mjx_digit.model import indices
 
-    pol = mlp.load(name, expected_model_sha256=model_sha256(), expected_obs_names=joint_space.OBS_NAMES)
     ix = indices()
-    kp, kd = joint_space.gains(StandConfig())
-    for key, mine in (("q_nominal", joint_space.nominal_q(ix.stand_qpos, ix.act_qpos)), ("pd_kp", kp), ("pd_kd", kd)):
-        if not np.allclose(getattr(pol, key), mine, atol=1e-6):
-            raise export.PolicyFileError(f"{name}: {key} = {getattr(pol, key).tolist()} differs from this controller's "
-                                         f"{mine.tolist()}")
+    pol = mlp.load_checked(name, q_nominal=joint_space.nominal_q(ix.stand_qpos, ix.act_qpos))
     joint = JointSpaceConfig(action_scale=tuple(float(v) for v in pol.action_scale), clock_frequency=pol.clock_frequency,
                              activation=pol.activation)
     walker = rollout.Walker(pol.weights, pol.obs_mean, pol.obs_std, np.zeros(joint_space.ACTION_DIM, np.float32))

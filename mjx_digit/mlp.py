@@ -19,7 +19,8 @@ import numpy as np
 
 from mjx_digit import __version__
 from mjx_digit.export import PolicyFileError, check_provenance, read_npz, write_npz_atomic
-from mjx_digit.joint_space import ACTION_DIM, OBS_DIM  # (NumPy only, like this module)
+from mjx_digit.config import StandConfig
+from mjx_digit.joint_space import ACTION_DIM, OBS_DIM, OBS_NAMES, gains  # (NumPy only, like this module)
 
 KIND = "mlp-joint-space"
 ACTIVATIONS = ("swish", "relu", "tanh", "elu")
@@ -173,3 +174,22 @@ def load(path: str, expected_model_sha256: str | None = None, expected_obs_names
         action_scale=arrays["action_scale"], pd_kp=arrays["pd_kp"], pd_kd=arrays["pd_kd"],
         clock_frequency=float(arrays["clock_frequency"]), task=str(arrays["task"]), model_sha256=str(arrays["model_sha256"]),
         version=str(arrays["version"]), config=str(arrays["config"]))
+
+
+def load_checked(path: str, q_nominal=None, stand: StandConfig = StandConfig()) -> MLPPolicy:
+    """An MLP policy file for this package's controllers (the evaluation's, the robot's deploy_joint):
+    `load` with this package's model hash and observation layout, then the constants the file carries
+    compared with the ones the controller runs: the PD gains (joint_space.command uses `stand`'s, so a file
+    trained with other gains would otherwise run silently with these) and, where the caller has the model
+    at hand, the stand pose `q_nominal` (the model's keyframe, so already covered by the hash).
+    PolicyFileError names the field that differs."""
+    from mjx_digit.export import model_sha256
+
+    pol = load(path, expected_model_sha256=model_sha256(), expected_obs_names=OBS_NAMES)
+    kp, kd = gains(stand)
+    mine = {"pd_kp": kp, "pd_kd": kd} | ({} if q_nominal is None else {"q_nominal": np.asarray(q_nominal)})
+    for key, value in mine.items():
+        if not np.allclose(getattr(pol, key), value, atol=1e-6):
+            raise PolicyFileError(f"{path}: {key} = {np.asarray(getattr(pol, key)).tolist()} differs from this "
+                                  f"controller's {np.asarray(value).tolist()}")
+    return pol

@@ -24,7 +24,7 @@ from typing import Any, Callable, Mapping, Sequence, TextIO
 import jax
 import numpy as np
 
-from mjx_digit import ars
+from mjx_digit import ars, runlog
 from mjx_digit.config import ALGOS, BASELINE_PRESETS, PRESETS, ARSConfig, RandomizationConfig
 from mjx_digit.policy import TASKS, offset_with_bias
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
@@ -98,18 +98,6 @@ def enable_compilation_cache(path: str | None) -> str | None:
     return path
 
 
-def _rewrite_csv(path: str, last_iteration: int) -> None:
-    """Drop rows after ``last_iteration`` (logged before a kill, past the restored checkpoint)."""
-    if not os.path.exists(path):
-        return
-    with open(path, newline="") as f:
-        rows = [row for row in csv.DictReader(f) if int(row["iteration"]) <= last_iteration]
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, METRIC_COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-
-
 def run_training(
     cfg: ARSConfig,
     rollout_fn: ars.RolloutFn,
@@ -167,12 +155,10 @@ def run_training(
             except ValueError as error:  # orbax: the saved tree is not this trainer's state
                 raise RunDirError(f"{run_dir}: the checkpoint of iteration {latest} does not hold this trainer's "
                                   f"state (written by another version of mjx_digit?): {str(error)[:400]}") from error
-        tmp = f"{config_path}.tmp{os.getpid()}"
-        with open(tmp, "w") as f:
-            json.dump(record, f, indent=2)
-        os.replace(tmp, config_path)  # atomic: a kill leaves the old file or the new one
+        runlog.write_json_atomic(config_path, record)  # a kill leaves the old file or the new one
         start = int(state.iteration)
-        _rewrite_csv(csv_path, start)
+        # rows logged past the restored checkpoint (a kill between a row and its checkpoint) are redone
+        runlog.keep_rows(csv_path, METRIC_COLUMNS, lambda row: int(row["iteration"]) <= start)
         new_csv = not os.path.exists(csv_path)
         iteration_fn = ars.make_iteration(cfg, rollout_fn, devices)
         env_steps = cfg.rollouts * cfg.episode_steps

@@ -112,6 +112,21 @@ def test_bad_mlp_file_names_the_problem(tmp_path, change, field):
         evaluation.load_policy(str(tmp_path / "bad.npz"))
 
 
+@pytest.mark.parametrize("field", ["pd_kp", "pd_kd", "q_nominal"])
+def test_an_mlp_file_of_other_controller_constants_is_refused_by_both_controllers(tmp_path, field):
+    kp, kd = joint_space.gains()
+    other = {"pd_kp": kp * 2, "pd_kd": kd + 1, "q_nominal": Q0 + 0.1}[field]
+    path = _write_mlp(tmp_path / "other.npz", **{field: other})
+    with pytest.raises(export.PolicyFileError, match=f"other.npz: {field} = .* differs from this controller's"):
+        evaluation.load_policy(path)
+    if field != "q_nominal":  # the robot side runs the file's stand pose (the model's keyframe: the hash covers it)
+        with pytest.raises(export.PolicyFileError, match=f"{field} = .* differs"):
+            JointController.from_npz(path)
+    else:
+        assert np.allclose(JointController.from_npz(path).q_nominal, other)
+    JointController.from_npz(_write_mlp(tmp_path / "good.npz"))  # the package's own constants load
+
+
 # -- our env as a brax Env, and the robot-side joint controller --------------------------------------
 
 def test_brax_env_refuses_a_heightfield_and_a_plane_for_terrain_tasks():

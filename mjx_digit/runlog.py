@@ -1,0 +1,53 @@
+"""The files of a run directory that every trainer writes (ARS in train.py, the baselines in baselines.py):
+atomic writes of text and JSON, and the metrics CSV cut back to a restored checkpoint.
+
+Atomic: the text goes to a temporary file in the same directory, is flushed to disk and renamed over the
+target (``os.replace``), so a reader sees the old file or the new one, never a partial one, and a kill
+mid-write leaves the old file in place.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from typing import Any, Callable, Mapping, Sequence
+
+
+def write_text_atomic(path: str, text: str) -> None:
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json_atomic(path: str, value: Any) -> None:
+    write_text_atomic(path, json.dumps(value, indent=2) + "\n")
+
+
+def keep_rows(path: str, columns: Sequence[str], keep: Callable[[Mapping[str, str]], bool]) -> int:
+    """Rewrite the CSV at ``path`` (header ``columns``) with only the rows for which ``keep(row)`` holds,
+    atomically; e.g. the rows a trainer logged after the checkpoint it resumes from (a kill between a row
+    and its checkpoint) are dropped so that they are logged once, when redone. Returns the rows kept; a
+    missing file stays missing (0)."""
+    if not os.path.exists(path):
+        return 0
+    with open(path, newline="") as f:
+        rows = [row for row in csv.DictReader(f) if keep(row)]
+    out = io.StringIO()
+    writer = csv.DictWriter(out, list(columns))
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text_atomic(path, out.getvalue())
+    return len(rows)
