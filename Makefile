@@ -9,7 +9,7 @@ ARGS         ?=
 
 .PHONY: install test bench-physics train sweep figures video clean \
 	slope-sweep velocity cot limits pushes robustness report slope-sweep-quick velocity-quick cot-quick limits-quick \
-	pushes-quick robustness-quick report-quick bench-throughput baselines baselines-quick
+	pushes-quick robustness-quick report-quick bench-throughput baselines baselines-quick targets targets-quick
 
 install: $(STAMP)
 
@@ -94,6 +94,11 @@ pushes: $(STAMP)
 	$(PY) experiments/pushes.py stair-actions $(EXP_ARGS)
 robustness: $(STAMP)
 	$(PY) experiments/robustness.py $(EXP_ARGS)
+# issue 15's targets table (native only): measures the torso bands and pushes, reads limits/, cot/, robustness/
+targets: $(STAMP)
+	$(PY) experiments/targets.py --workers $(WORKERS) $(ARGS)
+targets-quick: $(STAMP)
+	$(PY) experiments/targets.py --quick --workers $(WORKERS) $(ARGS)
 report: slope-sweep velocity cot limits pushes
 	$(PY) experiments/report.py
 slope-sweep-quick: $(STAMP)

@@ -26,6 +26,7 @@ import limits  # noqa: E402
 import pushes  # noqa: E402
 import robustness  # noqa: E402
 import sweeps  # noqa: E402
+import targets  # noqa: E402
 
 HEADER = """# Section V, measured: the committed policies on our Digit-class model
 
@@ -78,7 +79,7 @@ def _videos(root: pathlib.Path) -> str:
 
 def build(root: pathlib.Path) -> str:
     parts = [HEADER, _provenance(root)]
-    for section in (sweeps.report, limits.report, pushes.report, robustness.report, baselines.report, _videos):
+    for section in (sweeps.report, limits.report, pushes.report, robustness.report, targets.report, baselines.report, _videos):
         try:
             parts.append(section(root))
         except (OSError, KeyError, ValueError, json.JSONDecodeError) as error:

@@ -1,0 +1,222 @@
+"""Issue 15's targets, one table: every row measured in native MuJoCo (the robot-side float64 simulator),
+met or not, with the experiment that measured it. The ruler each retrained policy is held against.
+
+Most rows come from the Section V experiments' results folders (experiments/results/):
+
+| row | from |
+|---|---|
+| pi_slope inclines / declines, pi_stair steps up / down, pi_command forward / backward / sideways / turn | limits/ (bisection, 16 x 20 s, >= 80 %) |
+| pi_slope on varying slopes and sinusoids it was not trained on | cot/ (each terrain 16 x 20 s) |
+| all: the above under mass +-15 %, friction 0.5 / 1.2, +5 ms delay | robustness/ (16 x 20 s per cell) |
+
+and the two rows no other experiment measures are measured here (`python experiments/targets.py`, native,
+the three committed policies):
+
+- torso bands: each policy on its own training set (`train:slope`, `train:stair`, the flat ground of the
+  command task), 16 episodes of 20 s; the share of live steps with the torso inside all four of the
+  paper's bands at once (roll +-1.5 deg, pitch +-4 deg, yaw +-5 deg, height +-2 cm; metrics.py) must be
+  >= 95 %;
+- pushes: walking in place (v_x^d = 0) on flat ground, a 120 N push of 0.1 s on the torso at t = 4 s to the
+  front (0 deg), the left (90 deg) and the right (270 deg), 16 episodes of 10 s each (6 s after the push);
+  recovered = did not fall; >= 80 % per direction.
+
+    python experiments/targets.py                 # measure the two rows (about 2 min on 2 cores), write the table
+    python experiments/targets.py --table-only    # the table again from the folders, measuring nothing
+    python experiments/targets.py --quick         # 2 episodes of 4 s (push at 2 s): a look, not the figures
+
+Writes experiments/results/targets[-quick]/ (or --out): results.json (the measured rows and the assembled
+table) and table.md. `report(results_root)` renders the table for REPORT.md.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+NAME = "targets"
+TASKS = ("slope", "stair", "command")
+TRAINING = {"slope": "train:slope", "stair": "train:stair", "command": "flat"}
+PUSH_N, PUSH_S = 120.0, 0.1
+PUSH_DIRECTIONS = {"front": 0.0, "left": 90.0, "right": 270.0}
+BAND_SHARE = 0.95  # of live steps inside all four bands
+WALK_SHARE = 0.80  # of episodes
+SHIFTS = ("mass -15%", "mass +15%", "friction 0.5", "friction 1.2", "delay +5 ms")  # robustness.py's labels
+NATIVE = "mujoco"
+
+
+# ---------------------------------------------------------------------------------------------- measure
+
+def measure(args) -> dict:
+    """The torso bands on the training sets and the pushes while walking in place, natively."""
+    from mjx_digit import evaluation
+
+    episodes, seconds, push_seconds, at = (2, 4.0, 4.0, 2.0) if args.quick else (16, 20.0, 10.0, 4.0)
+    bands, pushes = {}, {}
+    for task in TASKS:
+        try:
+            r = evaluation.run(common.POLICY[task], [evaluation.Scenario(terrain=TRAINING[task])], episodes, seconds,
+                               backend=NATIVE, seed=args.seed, workers=max(1, args.workers))
+        except (evaluation.EvaluationError, ValueError) as e:
+            common.fail(str(e))
+        s = r.summaries[0]
+        bands[task] = {k: s[k] for k in ("success_rate", "in_band_frac", "in_roll_frac", "in_pitch_frac", "in_yaw_frac",
+                                         "in_height_frac", "roll_deg_max", "pitch_deg_max", "yaw_err_deg_max")}
+        bands[task]["terrain"] = TRAINING[task]
+        scen = [evaluation.Scenario(terrain="flat", speed=0.0, pushes=(f"{PUSH_N:g},{PUSH_S:g},{d:g},{at:g}",))
+                for d in PUSH_DIRECTIONS.values()]
+        r = evaluation.run(common.POLICY[task], scen, episodes, push_seconds, backend=NATIVE, seed=args.seed,
+                           workers=max(1, args.workers))
+        pushes[task] = {name: s["success_rate"] for name, s in zip(PUSH_DIRECTIONS, r.summaries)}
+        print(f"{task}: in all bands {bands[task]['in_band_frac']:.2f} of live steps; pushes "
+              + ", ".join(f"{k} {v:.2f}" for k, v in pushes[task].items()), flush=True)
+    return {"episodes": episodes, "seconds": seconds, "push_episode_seconds": push_seconds, "push_at_s": at,
+            "push": f"{PUSH_N:g} N for {PUSH_S:g} s", "bands": bands, "pushes": pushes, "backend": NATIVE}
+
+
+# ---------------------------------------------------------------------------------------------- assemble
+
+def _load(root: pathlib.Path, name: str):
+    folder = common.results_folder(root, name)
+    return (json.load(open(root / folder / "results.json")), folder) if folder else (None, None)
+
+
+def _limit(limits, policy: str, kind: str):
+    """(value, status) of a native limit, or (None, why) when it was not measured."""
+    try:
+        cell = limits["policies"][policy]["limits"][kind][NATIVE]
+    except (KeyError, TypeError):
+        return None, "not measured"
+    return cell.get("limit"), cell.get("status")
+
+
+def _fmt_limit(value, status, unit: str) -> str:
+    if value is None:
+        return status if status == "not measured" else f"fails at the easy end ({status})"
+    v = f"{value:+.3g} {unit}"
+    return f">= {v} (the bracket's end)" if status == "at hi" else v
+
+
+def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
+    """The table: one dict per row with target, measured, met (True / False / None: not measured), source."""
+    limits, lf = _load(root, "limits")
+    cot, cf = _load(root, "cot")
+    rob, rf = _load(root, "robustness")
+    out = []
+
+    def limit_row(policy, kind, unit, target, ok):
+        value, status = _limit(limits, policy, kind)
+        met = None if value is None and status == "not measured" else (value is not None and ok(value, status))
+        out.append({"policy": f"pi_{policy}", "target": target, "measured": _fmt_limit(value, status, unit), "met": met,
+                    "source": f"{lf}/" if lf else "limits/ (missing)"})
+
+    limit_row("slope", "incline", "deg", "incline up to +25 deg", lambda v, s: v >= 25 - 1e-9)
+    limit_row("slope", "decline", "deg", "decline down to -20 deg (our goal -25 deg)", lambda v, s: v <= -20 + 1e-9)
+    for group in ("varying slope", "sinusoid"):
+        if cot is None or NATIVE not in cot.get("variants", {}):
+            out.append({"policy": "pi_slope", "target": f"{group}s, never trained on", "measured": "not measured",
+                        "met": None, "source": "cot/ (missing)"})
+            continue
+        variants = {k: v["success_rate"] for k, v in cot["variants"][NATIVE].items() if v.get("group") == group}
+        worst = min(variants.values())
+        out.append({"policy": "pi_slope", "target": f"{group}s, never trained on (each variant >= 80 %)",
+                    "measured": ", ".join(f"{k}: {v:.2f}" for k, v in variants.items()), "met": worst >= WALK_SHARE,
+                    "source": f"{cf}/"})
+    limit_row("stair", "stair_up", "m", "steps up to 0.15 m, up", lambda v, s: v >= 0.15 - 1e-9)
+    limit_row("stair", "stair_down", "m", "steps up to 0.15 m, down", lambda v, s: v <= -0.15 + 1e-9)
+    limit_row("command", "forward", "m/s", "0.5 m/s forward", lambda v, s: v >= 0.5 - 1e-9)
+    limit_row("command", "backward", "m/s", "0.2 m/s backward", lambda v, s: v <= -0.2 + 1e-9)
+    limit_row("command", "sideways", "m/s", "0.2 m/s sideways", lambda v, s: v >= 0.2 - 1e-9)
+    limit_row("command", "turn", "deg/s", "turning in place (heading error <= 10 deg)", lambda v, s: v > 0)
+
+    for task in TASKS:
+        if measured is None:
+            out.append({"policy": f"pi_{task}", "target": "torso in all bands >= 95 % of live steps (training set)",
+                        "measured": "not measured", "met": None, "source": "targets/ (run targets.py)"})
+            out.append({"policy": f"pi_{task}", "target": "recovers from 120 N, 0.1 s pushes, side and front, in place",
+                        "measured": "not measured", "met": None, "source": "targets/ (run targets.py)"})
+            continue
+        b = measured["bands"][task]
+        out.append({"policy": f"pi_{task}", "target": f"torso in all bands >= 95 % of live steps ({b['terrain']})",
+                    "measured": f"{b['in_band_frac']:.2f} (roll {b['in_roll_frac']:.2f}, pitch {b['in_pitch_frac']:.2f}, "
+                                f"yaw {b['in_yaw_frac']:.2f}, height {b['in_height_frac']:.2f}; fell-free {b['success_rate']:.2f})",
+                    "met": b["in_band_frac"] >= BAND_SHARE, "source": "targets/"})
+        p = measured["pushes"][task]
+        out.append({"policy": f"pi_{task}", "target": "recovers from 120 N, 0.1 s pushes, side and front, in place (>= 80 % each)",
+                    "measured": ", ".join(f"{k} {v:.2f}" for k, v in p.items()), "met": min(p.values()) >= WALK_SHARE,
+                    "source": "targets/"})
+
+    for task in TASKS:
+        cells = [r for r in (rob or {}).get("rows", []) if r["policy"] == task and r["backend"] == NATIVE
+                 and r["dynamics"] in ("nominal",) + SHIFTS]
+        if not cells:
+            out.append({"policy": f"pi_{task}", "target": "walks under mass +-15 %, friction 0.5-1.2, +5 ms delay",
+                        "measured": "not measured", "met": None, "source": "robustness/ (missing)"})
+            continue
+        worst = {}
+        for r in cells:
+            worst[r["dynamics"]] = min(worst.get(r["dynamics"], 1.0), r["walked_rate"])
+        terrains = sorted({r["terrain"] for r in cells})
+        out.append({"policy": f"pi_{task}", "target": "walks (>= 80 %, each of its terrains) under mass +-15 %, friction 0.5-1.2, +5 ms delay",
+                    "measured": f"worst of {', '.join(terrains)}: " + ", ".join(f"{k} {v:.2f}" for k, v in worst.items()),
+                    "met": min(v for k, v in worst.items() if k in SHIFTS) >= WALK_SHARE, "source": f"{rf}/"})
+    return out
+
+
+def table(rows_: list[dict]) -> str:
+    mark = {True: "met", False: "not met", None: "not measured"}
+    lines = ["| policy | target | measured (native MuJoCo) | | from |", "|---|---|---|---|---|"]
+    lines += [f"| {r['policy']} | {r['target']} | {r['measured']} | {mark[r['met']]} | {r['source']} |" for r in rows_]
+    met = sum(r["met"] is True for r in rows_)
+    lines += ["", f"{met} of {len(rows_)} rows met, {sum(r['met'] is False for r in rows_)} not met, "
+                  f"{sum(r['met'] is None for r in rows_)} not measured."]
+    return "\n".join(lines) + "\n"
+
+
+def report(results_root) -> str:
+    root = pathlib.Path(results_root)
+    folder = common.results_folder(root, NAME)
+    if folder is None:
+        return ""
+    doc = json.load(open(root / folder / "results.json"))
+    text = table(rows(root, doc.get("measured")))  # assembled again: the other folders may be newer
+    m = doc.get("measured")
+    how = ("" if not m else f" Torso bands: the committed policies on their training sets, {m['episodes']} episodes of "
+           f"{m['seconds']:g} s. Pushes: {m['push']} at t = {m['push_at_s']:g} s while walking in place, {m['episodes']} "
+           f"episodes of {m['push_episode_seconds']:g} s per direction.")
+    return "\n".join([
+        "## Issue 15's targets (the committed policies, native MuJoCo)", "",
+        "Walking rows: >= 80 % of 16 episodes of 20 s (limits, CoT and robustness experiments)." + how, "",
+        text, f"Command: `{doc['command']}` (then `--table-only` after the other folders change)", ""])
+
+
+def main(argv=None) -> int:
+    p = common.parser(NAME, __doc__)
+    p.add_argument("--table-only", action="store_true", help="assemble the table from the results folders, measure nothing")
+    args = p.parse_args(argv)
+    if args.backend != NATIVE:
+        common.fail("--backend: the targets are native MuJoCo figures (the robot-side simulator); only mujoco is accepted")
+    out = common.out_dir(args, NAME)
+    previous = out / "results.json"
+    command = ("python experiments/targets.py " + " ".join(argv if argv is not None else sys.argv[1:])).strip()
+    if args.table_only:
+        old = json.load(open(previous)) if previous.is_file() else {}
+        measured, command = old.get("measured"), old.get("command", command)  # the command that measured them
+    else:
+        measured = measure(args)
+    root = out.parent if args.out is None else common.RESULTS
+    assembled = rows(root, measured)
+    common.write_json(out / "results.json", {"experiment": NAME, "quick": bool(args.quick), "command": command,
+                                             "measured": measured, "rows": assembled})
+    text = table(assembled)
+    common.write_text(out / "table.md", text)
+    print(text)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""experiments/targets.py: issue 15's targets table from the results folders and its own two rows."""
+
+import importlib.util
+import json
+import pathlib
+import subprocess
+import sys
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+SCRIPT = REPO / "experiments" / "targets.py"
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("targets_exp", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(SCRIPT.parent))
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _limit(value, status="bracketed"):
+    return {"mujoco": {"limit": value, "status": status}}
+
+
+def _folders(root):
+    limits = {"policies": {
+        "slope": {"limits": {"incline": _limit(25.0, "at hi"), "decline": _limit(-9.8)}},
+        "stair": {"limits": {"stair_up": _limit(0.09), "stair_down": _limit(-0.16)}},
+        "command": {"limits": {"forward": _limit(0.65), "backward": _limit(-0.1), "sideways": _limit(None, "below lo"),
+                               "turn": _limit(20.0)}}}}
+    cot = {"variants": {"mujoco": {"varying:a": {"group": "varying slope", "success_rate": 0.9},
+                                   "varying:b": {"group": "varying slope", "success_rate": 0.5},
+                                   "sine:a": {"group": "sinusoid", "success_rate": 1.0}}}}
+    rob = {"rows": [{"policy": "command", "backend": "mujoco", "terrain": "flat", "dynamics": d, "walked_rate": w}
+                    for d, w in (("nominal", 1.0), ("mass -15%", 1.0), ("mass +15%", 0.9), ("friction 0.5", 0.8),
+                                 ("friction 1.2", 1.0), ("delay +5 ms", 0.85), ("robot-like", 0.0))]}
+    for name, doc in (("limits", limits), ("cot", cot), ("robustness", rob)):
+        (root / name).mkdir(parents=True)
+        (root / name / "results.json").write_text(json.dumps(doc))
+
+
+def test_rows_judge_each_target_from_the_folders(tmp_path):
+    mod = _module()
+    _folders(tmp_path)
+    band = {"success_rate": 1.0, "in_band_frac": 0.96, "in_roll_frac": 0.97, "in_pitch_frac": 1.0, "in_yaw_frac": 1.0,
+            "in_height_frac": 0.99, "terrain": "flat"}
+    measured = {"bands": {t: dict(band, in_band_frac=0.96 if t == "command" else 0.4) for t in mod.TASKS},
+                "pushes": {t: {"front": 1.0, "left": 0.75 if t == "stair" else 0.9, "right": 1.0} for t in mod.TASKS}}
+    rows = {(r["policy"], r["target"].split(" (")[0]): r for r in mod.rows(tmp_path, measured)}
+    met = {k: r["met"] for k, r in rows.items()}
+    assert met[("pi_slope", "incline up to +25 deg")] is True  # ">= hi" passes
+    assert rows[("pi_slope", "incline up to +25 deg")]["measured"].endswith("(the bracket's end)")
+    assert met[("pi_slope", "decline down to -20 deg")] is False
+    assert met[("pi_slope", "varying slopes, never trained on")] is False  # the worst variant decides
+    assert met[("pi_slope", "sinusoids, never trained on")] is True
+    assert met[("pi_stair", "steps up to 0.15 m, up")] is False and met[("pi_stair", "steps up to 0.15 m, down")] is True
+    assert met[("pi_command", "0.5 m/s forward")] is True and met[("pi_command", "0.2 m/s backward")] is False
+    assert met[("pi_command", "0.2 m/s sideways")] is False  # failing at the easy end is measured, not missing
+    assert met[("pi_command", "torso in all bands >= 95 % of live steps")] is True
+    assert met[("pi_slope", "torso in all bands >= 95 % of live steps")] is False
+    assert met[("pi_stair", "recovers from 120 N, 0.1 s pushes, side and front, in place")] is False
+    dyn = [r for r in rows.values() if "mass +-15 %" in r["target"]]
+    by = {r["policy"]: r for r in dyn}
+    assert by["pi_command"]["met"] is True  # robot-like is not one of the issue's shifts
+    assert by["pi_slope"]["met"] is None and by["pi_slope"]["measured"] == "not measured"
+    text = mod.table(list(rows.values()))
+    assert "| pi_command | 0.5 m/s forward | +0.65 m/s | met | limits/ |" in text and "not measured." in text
+
+    # without the measured rows they are "not measured", never met
+    unmeasured = [r for r in mod.rows(tmp_path, None) if "torso" in r["target"] or "pushes" in r["target"]]
+    assert len(unmeasured) == 6 and all(r["met"] is None for r in unmeasured)
+
+
+def test_quick_run_measures_the_two_rows_and_table_only_keeps_them(tmp_path):
+    out = tmp_path / "targets"
+    p = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--workers", "1", "--out", str(out)],
+                       capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((out / "results.json").read_text())
+    m = doc["measured"]
+    assert set(m["bands"]) == set(m["pushes"]) == {"slope", "stair", "command"}
+    for task in m["bands"]:
+        assert 0.0 <= m["bands"][task]["in_band_frac"] <= m["bands"][task]["in_roll_frac"] <= 1.0
+        assert set(m["pushes"][task]) == {"front", "left", "right"}
+    assert "| pi_slope | torso in all bands" in (out / "table.md").read_text()
+    p = subprocess.run([sys.executable, str(SCRIPT), "--table-only", "--out", str(out)], capture_output=True, text=True,
+                       cwd=REPO, timeout=300)
+    assert p.returncode == 0, p.stderr
+    again = json.loads((out / "results.json").read_text())
+    assert again["measured"] == m and again["command"] == doc["command"] and "--quick" in again["command"]
+    p = subprocess.run([sys.executable, str(SCRIPT), "--backend", "mjx", "--out", str(tmp_path / "x")],
+                       capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert p.returncode == 2 and "native" in p.stderr and not (tmp_path / "x" / "results.json").exists()
