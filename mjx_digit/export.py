@@ -15,16 +15,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 import pathlib
 import re
-import tempfile
 import zipfile
 from typing import Any, Mapping
 
 import numpy as np
 
-from mjx_digit import __version__
+from mjx_digit import __version__, runlog
 
 ASSET_DIR = pathlib.Path(__file__).parent / "assets"
 MODEL_XML = ASSET_DIR / "digit.xml"
@@ -166,26 +164,9 @@ def _as_field(key: str, value: Any) -> np.ndarray:
 
 
 def write_npz_atomic(path: str, arrays: Mapping[str, np.ndarray]) -> None:
-    """Write an .npz atomically (temporary file in the same directory, fsync, ``os.replace``): a reader
-    never sees a partial file, and a crash leaves the old one in place."""
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    dir_fd = os.open(directory, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
+    """Write an .npz atomically (runlog.write_atomic: temporary file in the same directory, fsync,
+    ``os.replace``): a reader never sees a partial file, and a crash leaves the old one in place."""
+    runlog.write_atomic(path, lambda f: np.savez(f, **arrays))
 
 
 def read_npz(path: str) -> dict[str, np.ndarray]:

@@ -13,15 +13,18 @@ import io
 import json
 import os
 import tempfile
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, BinaryIO, Callable, Mapping, Sequence
 
 
-def write_text_atomic(path: str, text: str) -> None:
+def write_atomic(path: str, write: Callable[[BinaryIO], None]) -> None:
+    """Call ``write(f)`` on a temporary binary file beside ``path``, flush it to disk, rename it over
+    ``path`` and sync the directory (the rename itself survives a power cut). On any error the
+    temporary file is removed and ``path`` is left as it was."""
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)
     try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)
@@ -30,6 +33,16 @@ def write_text_atomic(path: str, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    dir_fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def write_text_atomic(path: str, text: str) -> None:
+    data = text.encode()
+    write_atomic(path, lambda f: f.write(data))
 
 
 def write_json_atomic(path: str, value: Any) -> None:
