@@ -278,6 +278,18 @@ class EvalConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class GateConfig:
+    """The sim-to-sim gate of a trained policy (gate.py, issue 15): the same episodes of the task's training
+    set in MJX and in native MuJoCo; each must walk min_success of them, and the two success rates may differ
+    by max_gap at most."""
+
+    episodes: int = 32
+    seconds: float = 20.0  # longer than training's 7.5 s episodes: a policy that fails with time fails here
+    min_success: float = 0.8
+    max_gap: float = 0.15
+
+
+@dataclasses.dataclass(frozen=True)
 class DeployConfig:
     """The robot-side controller's safety limits (deploy.py).
 

@@ -263,6 +263,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-minutes", type=float,
                         help="wall-clock budget: stop (checkpointed, exported) after the iteration "
                              "that passes it")
+    parser.add_argument("--gate", action="store_true",
+                        help="when the training ends, hold the exported policy to the sim-to-sim gate (gate.py: "
+                             "the same episodes of the training set in MJX and native MuJoCo) and write "
+                             "RUN_DIR/gate.json")
     return parser
 
 
@@ -339,7 +343,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(f"policy written to {policy_path}")
+    if args.gate:
+        _gate(policy_path, run_dir, cfg.seed)
     return 0
+
+
+def _gate(policy_path: str, run_dir: str, seed: int) -> None:
+    """The sim-to-sim gate of the exported policy, its verdict in RUN_DIR/gate.json (the training's exit
+    code stays 0: the policy was trained; whether it passed is the verdict's)."""
+    from mjx_digit import gate
+
+    verdict = gate.check(policy_path, seed=seed, workers=os.cpu_count() or 1)
+    gate.write(os.path.join(run_dir, "gate.json"), verdict)
+    print(gate.line(verdict))
 
 
 # ARS options the baselines' trainers do not take (their settings are config.BASELINE_PRESETS)
@@ -366,6 +382,8 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(f"policy written to {path}")
+    if args.gate:
+        _gate(path, run_dir, seed)
     return 0
 
 
