@@ -44,7 +44,8 @@ case "$stage" in
     # directories (named TASK or TASK_seedSEED) stay outside $OUT (their TensorBoard and checkpoint files
     # would exceed what comes back); each run's metrics.csv and policy.npz (exported at every checkpoint)
     # are copied out as NAME_metrics.csv and NAME_policy.npz as they are written, so a call cut short still
-    # returns them.
+    # returns them. GATE=1: each training ends with the sim-to-sim gate (train --gate, NAME_gate.json; about 1-2 min more);
+    # RANDOMIZE=1 trains with dynamics randomisation (issue 15).
     specs=${*:2}
     [ "$stage" = train-all ] && specs="slope stair command"
     [ -n "$specs" ] || { echo "usage: gpu_session.sh train slope|stair|command[@SEED] [...]" >&2; exit 2; }
@@ -58,7 +59,7 @@ case "$stage" in
     copy_out() {
       for spec in $specs; do
         name=$(name_of "$spec")
-        for f in metrics.csv policy.npz; do
+        for f in metrics.csv policy.npz gate.json; do
           [ -f "$runs/$name/$f" ] && cp "$runs/$name/$f" "$OUT/${name}_$f"
         done
       done
@@ -67,7 +68,8 @@ case "$stage" in
       name=$(name_of "$spec")
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
-        --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" \
+        --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $([ "${RANDOMIZE:-0}" = 1 ] && echo --randomize) \
+        $([ "${GATE:-0}" = 1 ] && echo --gate) \
         --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
