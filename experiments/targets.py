@@ -8,6 +8,7 @@ Most rows come from the Section V experiments' results folders (experiments/resu
 | pi_slope inclines / declines, pi_stair steps up / down, pi_command forward / backward / sideways / turn | limits/ (bisection, 16 x 20 s, >= 80 %) |
 | pi_slope on varying slopes and sinusoids it was not trained on | cot/ (each terrain 16 x 20 s) |
 | all: the above under mass +-15 %, friction 0.5 / 1.2, +5 ms delay | robustness/ (16 x 20 s per cell) |
+| all: the sim-to-sim gate (issue 15's "Sim-to-sim gate") | gate/TASK.json (`python -m mjx_digit.gate POLICY --out ...`) |
 
 and the two rows no other experiment measures are measured here (`python experiments/targets.py`, native,
 the three committed policies):
@@ -148,6 +149,19 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         out.append({"policy": f"pi_{task}", "target": "recovers from 120 N, 0.1 s pushes, side and front, in place (>= 80 % each)",
                     "measured": ", ".join(f"{k} {v:.2f}" for k, v in p.items()), "met": min(p.values()) >= WALK_SHARE,
                     "source": "targets/"})
+
+    for task in TASKS:  # the sim-to-sim gate (python -m mjx_digit.gate ... --out gate/TASK.json)
+        path = root / "gate" / f"{task}.json"
+        target = "sim-to-sim gate: training set, MJX and native each >= 80 %, apart <= 0.15"
+        if not path.is_file():
+            out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
+                        "source": "gate/ (missing)"})
+            continue
+        v = json.load(open(path))
+        b = v["backends"]
+        out.append({"policy": f"pi_{task}", "target": target + f" ({v['gate']['episodes']} x {v['gate']['seconds']:g} s)",
+                    "measured": f"MJX {b['mjx']['success_rate']:.2f}, native {b['mujoco']['success_rate']:.2f} on {v['terrain']}",
+                    "met": bool(v["passed"]), "source": "gate/"})
 
     for task in TASKS:
         cells = [r for r in (rob or {}).get("rows", []) if r["policy"] == task and r["backend"] == NATIVE

@@ -10,8 +10,10 @@ The trainer checkpoints (and so exports `policy.npz`) after every iteration; thi
 export out as it appears, stamped with its time since launch. After the run it evaluates the copies in
 order (evaluation.run, MJX, `--eval-episodes` episodes of `--eval-seconds` on `train:TASK`, no
 perturbation); the first that survives `--target` of them gives the cold figure. The warm launch (same
-seed and configuration, a new run directory) must export the same matrices (checked) and its figure is the
-time at which it exported that same iteration.
+seed and configuration, a new run directory) should export the same matrices (`warm_same_matrix`; on a GPU
+two launches of one seed are not bitwise equal, `warm_max_abs_diff_M` says by how much) and its figure is the
+time at which it exported that same iteration. `start_survival` is the task's hand-tuned start on the same
+episodes: where it already reaches --target, the figure measures start-up and compilation, not learning.
 """
 
 from __future__ import annotations
@@ -115,6 +117,9 @@ def main(argv=None) -> int:
             first = (elapsed, iteration, path)
             break
     result["cold_exports"] = evaluated
+    # the task's hand-tuned start on the same episodes: a first export that passes where the start already
+    # does measures start-up and compilation, not learning
+    result["start_survival"] = survival(f"hand-tuned-{args.task}", args)
     result["time_to_policy_cold_s"] = None if first is None else round(first[0], 1)
     if first is not None and not args.no_warm:
         warm, total = launch(args, work / "warm", cache, work / "snaps_warm")
@@ -123,6 +128,9 @@ def main(argv=None) -> int:
         if same:
             a, b = np.load(first[2]), np.load(same[0][2])
             result["warm_same_matrix"] = bool(np.array_equal(a["M"], b["M"]))
+            # how far apart when not bitwise equal (GPU reductions are not ordered: two launches of one seed differ)
+            result["warm_max_abs_diff_M"] = float(np.max(np.abs(a["M"] - b["M"])))
+            result["warm_max_abs_M"] = float(np.max(np.abs(a["M"])))
             result["time_to_policy_warm_s"] = round(same[0][0], 1)
     text = json.dumps(result)
     print(text)

@@ -63,6 +63,13 @@ def test_rows_judge_each_target_from_the_folders(tmp_path):
     by = {r["policy"]: r for r in dyn}
     assert by["pi_command"]["met"] is True  # robot-like is not one of the shifts
     assert by["pi_slope"]["met"] is None and by["pi_slope"]["measured"] == "not measured"
+    gates = {r["policy"]: r for r in rows.values() if r["target"].startswith("sim-to-sim gate")}
+    assert all(r["met"] is None for r in gates.values())  # no gate/ folder here
+    (tmp_path / "gate").mkdir()
+    (tmp_path / "gate" / "stair.json").write_text(json.dumps({"passed": False, "terrain": "train:stair",
+        "gate": {"episodes": 32, "seconds": 20.0}, "backends": {"mjx": {"success_rate": 0.9}, "mujoco": {"success_rate": 0.7}}}))
+    stair = [r for r in mod.rows(tmp_path, measured) if r["policy"] == "pi_stair" and r["target"].startswith("sim-to-sim")]
+    assert stair[0]["met"] is False and stair[0]["measured"] == "MJX 0.90, native 0.70 on train:stair"
     text = mod.table(list(rows.values()))
     assert "| pi_command | 0.5 m/s forward | +0.65 m/s | met | limits/ |" in text and "not measured." in text
 
