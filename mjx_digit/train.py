@@ -263,6 +263,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-minutes", type=float,
                         help="wall-clock budget: stop (checkpointed, exported) after the iteration "
                              "that passes it")
+    parser.add_argument("--dense", action="store_true",
+                        help="search every entry of the 5x12 matrix instead of the task's mask (issue 15: the "
+                             "paper's claim that sparse masks transfer where dense matrices overfit)")
     parser.add_argument("--gate", action="store_true",
                         help="when the training ends, hold the exported policy to the sim-to-sim gate (gate.py: "
                              "the same episodes of the training set in MJX and native MuJoCo) and write "
@@ -304,6 +307,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                         if args.randomize else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
+    if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
+        mask = np.ones_like(np.asarray(mask), dtype=bool)
     missing = [key for key in EXPORT_KEYS if key not in extra_info]
     if missing:
         raise RuntimeError(f"mjx_digit.env.make_task's extra_info lacks {missing} (needed to export)")
@@ -315,7 +320,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: --resume: {run_dir} holds no run (no config.json); check the directory, or drop "
               "--resume to start a new run", file=sys.stderr)
         return 2
-    run_info = {"task": args.task, "preset": args.preset,
+    run_info = {"task": args.task, "preset": args.preset, "mask": "dense" if args.dense else "task",
                 "env": extra_info.get("config", {}), "model_sha256": extra_info["model_sha256"]}
     print(json.dumps({"run_dir": run_dir, "ars": dataclasses.asdict(cfg), "run": run_info,
                       "devices": [str(device) for device in jax.devices()]},
@@ -367,8 +372,9 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     from mjx_digit import baselines
 
     given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
-    if given or args.randomize:
-        parser.error(f"{' '.join(given + (['--randomize'] if args.randomize else []))}: ARS options, not taken by "
+    given += [flag for flag, on in (("--randomize", args.randomize), ("--dense", args.dense)) if on]
+    if given:
+        parser.error(f"{' '.join(given)}: ARS options, not taken by "
                      f"--algo {args.algo} (its settings: config.BASELINE_PRESETS)")
     seed = 0 if args.seed is None else args.seed
     run_dir = os.path.abspath(args.run_dir or os.path.join("runs", f"{args.task}-{args.algo}-{args.preset}-seed{seed}"))

@@ -526,6 +526,16 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
         err = capsys.readouterr().err
         assert f"{run_dir / 'config.json'}" in err and "Traceback" not in err
 
+    # --dense: every entry of the matrix searched (issue 15's mask-versus-dense comparison), said in config.json
+    dense = ["--task", "stair", "--preset", "smoke", "--run-dir", str(tmp_path / "dense"), "--seed", "4",
+             "--compile-cache", str(tmp_path / "cache"), "--dense"]
+    assert train.main(dense) == 0
+    pol = load_policy(str(tmp_path / "dense" / "policy.npz"), expected_model_sha256="0" * 64)
+    assert pol.mask.all() and not np.asarray(MASK).all() and np.any(pol.M[~np.asarray(MASK)] != 0)
+    assert json.loads(pol.config)["run"]["mask"] == "dense"
+    assert train.main(dense[:-1] + ["--resume"]) == 2  # a dense run does not resume as a masked one
+    capsys.readouterr()
+
 
 def test_progress_bar_redraws_on_a_terminal_and_prints_lines_otherwise():
     metrics = {"return_mean": 1.5, "return_best_dir": 2.0, "episode_length_mean": 900.0,

@@ -237,6 +237,8 @@ def test_train_cli_refuses_what_a_baseline_cannot_do(tmp_path, capsys):
     main = lambda *args: train.main([*args, "--compile-cache", ""])  # noqa: E731  (keep the suite's cache)
     assert pytest.raises(SystemExit, main, "--algo", "ppo", "--iterations", "3").value.code == 2
     assert "--iterations" in capsys.readouterr().err
+    assert pytest.raises(SystemExit, main, "--algo", "ppo", "--dense", "--randomize").value.code == 2
+    assert "--randomize --dense: ARS options" in capsys.readouterr().err
     assert main("--algo", "brax-ars", "--max-minutes", "1", "--run-dir", str(tmp_path / "a")) == 2
     assert "--timesteps" in capsys.readouterr().err
     assert main("--algo", "ppo", "--resume", "--run-dir", str(tmp_path / "missing")) == 2
