@@ -9,7 +9,7 @@ ARGS         ?=
 
 .PHONY: install test bench-physics train sweep figures video clean \
 	slope-sweep velocity cot limits pushes robustness report slope-sweep-quick velocity-quick cot-quick limits-quick \
-	pushes-quick robustness-quick report-quick bench-throughput baselines baselines-quick targets targets-quick
+	pushes-quick robustness-quick report-quick bench-throughput baselines baselines-quick targets targets-quick shift-sweep shift-sweep-quick
 
 install: $(STAMP)
 
@@ -99,6 +99,12 @@ targets: $(STAMP)
 	$(PY) experiments/targets.py --workers $(WORKERS) $(ARGS)
 targets-quick: $(STAMP)
 	$(PY) experiments/targets.py --quick --workers $(WORKERS) $(ARGS)
+# issue 15: success and distance against the size of a dynamics shift (mass, friction, delay); the mask
+# claim with ARGS="--policies masked=PATH,dense=PATH"
+shift-sweep: $(STAMP)
+	$(PY) experiments/shift_sweep.py $(EXP_ARGS)
+shift-sweep-quick: $(STAMP)
+	$(PY) experiments/shift_sweep.py $(QUICK_ARGS)
 report: slope-sweep velocity cot limits pushes
 	$(PY) experiments/report.py
 slope-sweep-quick: $(STAMP)

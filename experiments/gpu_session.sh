@@ -7,6 +7,7 @@
 #                                                # the start and trained policy in eval_env (eval.jsonl)
 #   bash experiments/gpu_session.sh train slope command   # several tasks side by side on the one GPU
 #   bash experiments/gpu_session.sh train slope@0 slope@1 # one task, two seeds side by side
+#   bash experiments/gpu_session.sh train slope slope+dense  # issue 15: the task's mask and the dense matrix
 #   bash experiments/gpu_session.sh train-all    # the same for the three tasks
 #   bash experiments/gpu_session.sh same-seed    # slope, seed 0, twice side by side for ${ITERATIONS:-3}
 #                                                # iterations: are the metrics identical (with each other
@@ -53,9 +54,13 @@ case "$stage" in
     mem_fraction=$(awk -v n=$# 'BEGIN { f = 0.9 / n; print (f > 0.75 ? 0.75 : f) }')
     runs=${RUNS:-/tmp/runs}
     mkdir -p "$runs"
-    task_of() { echo "${1%@*}"; }
-    name_of() { case "$1" in *@*) echo "${1%@*}_seed${1#*@}" ;; *) echo "$1" ;; esac; }
+    # RUN = TASK[+dense][@SEED]: +dense trains the dense 5x12 matrix (train --dense), named TASK_dense
+    base_of() { echo "${1%@*}"; }
+    task_of() { b=$(base_of "$1"); echo "${b%+dense}"; }
+    name_of() { b=$(base_of "$1"); n="${b%+dense}"; [ "$b" != "$n" ] && n="${n}_dense"
+                case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
+    dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
     copy_out() {
       for spec in $specs; do
         name=$(name_of "$spec")
@@ -69,7 +74,7 @@ case "$stage" in
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $([ "${RANDOMIZE:-0}" = 1 ] && echo --randomize) \
-        $([ "${GATE:-0}" = 1 ] && echo --gate) \
+        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") \
         --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do

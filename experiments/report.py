@@ -25,6 +25,7 @@ import common  # noqa: E402
 import limits  # noqa: E402
 import pushes  # noqa: E402
 import robustness  # noqa: E402
+import shift_sweep  # noqa: E402
 import sweeps  # noqa: E402
 import targets  # noqa: E402
 
@@ -79,7 +80,7 @@ def _videos(root: pathlib.Path) -> str:
 
 def build(root: pathlib.Path) -> str:
     parts = [HEADER, _provenance(root)]
-    for section in (sweeps.report, limits.report, pushes.report, robustness.report, targets.report, baselines.report, _videos):
+    for section in (sweeps.report, limits.report, pushes.report, robustness.report, shift_sweep.report, targets.report, baselines.report, _videos):
         try:
             parts.append(section(root))
         except (OSError, KeyError, ValueError, json.JSONDecodeError) as error:

@@ -61,9 +61,10 @@ def run(args, argv) -> dict:
 
     values = QUICK if args.quick else FULL
     episodes, seconds = (2, 4.0) if args.quick else (16, 20.0)
+    wanted = _policies(args.policies)  # bad input: exit 2 before anything is written
     out = common.out_dir(args, NAME)
     policies, rows = {}, []
-    for name, path in _policies(args.policies).items():
+    for name, path in wanted.items():
         try:
             task = evaluation.load_policy(path).task
         except (evaluation.EvaluationError, ValueError) as e:
