@@ -158,10 +158,10 @@ def _check_matrix(name: str, value, dtype) -> np.ndarray:
     return array
 
 
-def _check_vector(name: str, value) -> np.ndarray:
+def _check_vector(name: str, value, size: int = OBS_DIM) -> np.ndarray:
     array = np.asarray(value, np.float32)
-    if array.shape != (OBS_DIM,):
-        raise ValueError(f"{name} must have shape ({OBS_DIM},), got {array.shape}")
+    if array.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
     if not np.isfinite(array).all():
         raise ValueError(f"{name} has non-finite entries")
     return array
@@ -174,8 +174,25 @@ def _replicated(devices: Sequence[jax.Device] | None) -> jax.sharding.NamedShard
     return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
 
 
+def start_from_export(M, obs_mean, obs_std, action_offset, base_offset, action_scale):
+    """``(M0, mean, std, bias0)`` that make :func:`init` (``normalizer_prior`` mean/std = mean/std, and
+    ``bias0``) start exactly at an exported policy ``a = action_offset + scale * M (s - mean) / std``
+    (export.py), for a trainer whose rollouts act ``base_offset + scale * (M' s_norm + bias)``: ``M0`` is
+    the policy in raw units (``M / std`` column-wise) and ``bias0`` the part of the exported offset the
+    base offset does not hold, ``(action_offset - base_offset) / scale - M0 @ mean``. Fine-tuning an
+    exported policy (``train --init``) then continues from it, with or without normalisation."""
+    M = _check_matrix("M", M, np.float32).astype(np.float64)
+    mean, std = (_check_vector(n, v).astype(np.float64) for n, v in (("obs_mean", obs_mean), ("obs_std", obs_std)))
+    scale = np.asarray(action_scale, np.float64)
+    if (std <= 0).any() or scale.shape != (ACTION_DIM,) or (scale <= 0).any():
+        raise ValueError("obs_std and action_scale must be positive")
+    M0 = M / std[None, :]
+    bias0 = (np.asarray(action_offset, np.float64) - np.asarray(base_offset, np.float64)) / scale - M0 @ mean
+    return M0.astype(np.float32), mean.astype(np.float32), std.astype(np.float32), bias0.astype(np.float32)
+
+
 def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = None,
-         normalizer_prior: Mapping[str, Any] | None = None) -> ARSState:
+         normalizer_prior: Mapping[str, Any] | None = None, bias0=None) -> ARSState:
     """State before the first iteration: ``M = M0`` (the task's hand-tuned warm start), an empty
     normaliser (mean 0, std 1 until observations arrive) and a fresh optimizer state, replicated on
     ``devices`` (default all) as :func:`make_iteration` with the same devices expects it, so the
@@ -189,7 +206,8 @@ def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = N
     std had been seen) and ``cfg.normalize_observations`` on, the normaliser starts from the prior,
     M at ``M0 * sigma0`` (column-wise) and the bias at ``M0 @ mu0``, so that the first iteration runs
     exactly the raw policy ``M0 @ s``; the running statistics then move the normaliser from the prior
-    without changing the policy (step 6 of the module docstring).
+    without changing the policy (step 6 of the module docstring). ``bias0`` (ACTION_DIM, M's output
+    units) is added to the bias: a constant term of the starting policy (:func:`start_from_export`).
     """
     M0 = _check_matrix("M0", M0, np.float32)
     mask = _check_matrix("mask", mask, bool)
@@ -213,6 +231,8 @@ def init(cfg: ARSConfig, M0, mask, key, devices: Sequence[jax.Device] | None = N
         M0 = M0 * std[None, :]
     else:
         bias = np.zeros(ACTION_DIM, np.float32)
+    if bias0 is not None:
+        bias = bias + _check_vector("bias0", bias0, ACTION_DIM)
     M = jnp.asarray(M0)
     state = ARSState(
         M=M,

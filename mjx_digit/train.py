@@ -111,6 +111,7 @@ def run_training(
     normalizer_prior: Mapping[str, Any] | None = None,
     max_seconds: float | None = None,
     on_checkpoint: Callable[[ars.ARSState], None] | None = None,
+    bias0=None,
 ) -> ars.ARSState:
     """Run ARS until ``cfg.iterations`` iterations are done and return the final state.
 
@@ -134,7 +135,7 @@ def run_training(
     os.makedirs(run_dir, exist_ok=True)
     config_path = os.path.join(run_dir, "config.json")
     csv_path = os.path.join(run_dir, "metrics.csv")
-    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed), devices, normalizer_prior)
+    state = ars.init(cfg, M0, mask, jax.random.PRNGKey(cfg.seed), devices, normalizer_prior, bias0)
     record = _config_record(cfg, np.asarray(state.M), np.asarray(state.mask), run_info or {})
     if os.path.exists(config_path):
         _check_same_run(read_config(config_path), record, config_path)
@@ -263,6 +264,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-minutes", type=float,
                         help="wall-clock budget: stop (checkpointed, exported) after the iteration "
                              "that passes it")
+    parser.add_argument("--init", metavar="POLICY.npz",
+                        help="start from this exported policy of the task (fine-tuning it, e.g. with --randomize) "
+                             "instead of the hand-tuned start; its model and controller constants must be this "
+                             "package's")
     parser.add_argument("--dense", action="store_true",
                         help="search every entry of the 5x12 matrix instead of the task's mask (issue 15: the "
                              "paper's claim that sparse masks transfer where dense matrices overfit)")
@@ -309,6 +314,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
         mask = np.ones_like(np.asarray(mask), dtype=bool)
+    bias0, normalizer_prior, init_info = None, extra_info.get("normalizer_prior"), None
+    if args.init:
+        M0, normalizer_prior, bias0, init_info = _start_from(args.init, args.task, extra_info, mask, parser)
     missing = [key for key in EXPORT_KEYS if key not in extra_info]
     if missing:
         raise RuntimeError(f"mjx_digit.env.make_task's extra_info lacks {missing} (needed to export)")
@@ -320,8 +328,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: --resume: {run_dir} holds no run (no config.json); check the directory, or drop "
               "--resume to start a new run", file=sys.stderr)
         return 2
-    run_info = {"task": args.task, "preset": args.preset, "mask": "dense" if args.dense else "task",
+    run_info = {"task": args.task, "preset": args.preset,
                 "env": extra_info.get("config", {}), "model_sha256": extra_info["model_sha256"]}
+    # only when asked for: the records of earlier runs (without these keys) still resume
+    run_info.update({"mask": "dense"} if args.dense else {})
+    run_info.update({"init": init_info} if init_info else {})
     print(json.dumps({"run_dir": run_dir, "ars": dataclasses.asdict(cfg), "run": run_info,
                       "devices": [str(device) for device in jax.devices()]},
                      indent=2, default=_json_value))
@@ -341,9 +352,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,
                      progress=ProgressBar(cfg.iterations), run_info=run_info,
-                     normalizer_prior=extra_info.get("normalizer_prior"),
+                     normalizer_prior=normalizer_prior,
                      max_seconds=None if args.max_minutes is None else 60.0 * args.max_minutes,
-                     on_checkpoint=write_policy)
+                     on_checkpoint=write_policy, bias0=bias0)
     except RunDirError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -351,6 +362,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.gate:
         _gate(policy_path, run_dir, cfg.seed)
     return 0
+
+
+def _start_from(path: str, task: str, extra_info: Mapping[str, Any], mask, parser: argparse.ArgumentParser):
+    """(M0, normalizer prior, bias0, record) that start ARS exactly at the exported policy `path`
+    (ars.start_from_export); a policy of another task, model or controller is a usage error (exit 2)."""
+    import hashlib
+
+    from mjx_digit import evaluation, export
+
+    try:
+        pol, _ = evaluation.checked_policy(path)
+    except (export.PolicyFileError, OSError, ValueError) as error:
+        parser.error(f"--init: {error}")
+    if pol.task != task:
+        parser.error(f"--init: {path} is a {pol.task} policy, not one of --task {task}")
+    outside = np.argwhere((np.asarray(pol.M) != 0) & ~np.asarray(mask, bool))
+    if outside.size:
+        parser.error(f"--init: {path} has non-zero entries outside this run's mask at (row, col) {outside.tolist()[:4]}"
+                     " (a dense policy: add --dense)")
+    fields = extra_info["export_fields"]
+    M0, mean, std, bias0 = ars.start_from_export(pol.M, pol.obs_mean, pol.obs_std, pol.action_offset,
+                                                 fields["action_offset"], fields["action_scale"])
+    prior = {"count": float(extra_info.get("normalizer_prior", {}).get("count", 1.0e6)), "mean": mean, "std": std}
+    with open(path, "rb") as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    return M0, prior, bias0, {"policy": os.path.abspath(path), "sha256": digest}
 
 
 def _gate(policy_path: str, run_dir: str, seed: int) -> None:
@@ -372,7 +409,7 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     from mjx_digit import baselines
 
     given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
-    given += [flag for flag, on in (("--randomize", args.randomize), ("--dense", args.dense)) if on]
+    given += [flag for flag, on in (("--randomize", args.randomize), ("--dense", args.dense), ("--init", args.init)) if on]
     if given:
         parser.error(f"{' '.join(given)}: ARS options, not taken by "
                      f"--algo {args.algo} (its settings: config.BASELINE_PRESETS)")
