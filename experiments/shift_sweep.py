@@ -12,7 +12,8 @@ one shift at a time, swept over its size, the rest of the dynamics the model's:
 | `delay_ms` (the command reaches the motors later) | 0, 4, 8 | 0 |
 
 16 episodes of 20 s per point (quick: 2 of 4 s, fewer values), native MuJoCo by default (the robot-side
-simulator; `--backend mjx|both`). All points of one policy are one `evaluation.run` call (one MJX compile).
+simulator; `--backend mjx|both`), on each policy's training ground unless `--ground` names one (policies
+trained on different grounds compare on one). All points of one policy are one `evaluation.run` call.
 
     python experiments/shift_sweep.py                                   # the committed pi_slope alone
     python experiments/shift_sweep.py --policies masked=runs/slope/policy.npz,dense=runs/slope_dense/policy.npz
@@ -75,9 +76,11 @@ def run(args, argv) -> dict:
         entry = {"path": path, "task": task, "terrain": ter, "shifts": {}}
         for backend in common.backends(args):
             try:
-                r = evaluation.run(path, scenarios, episodes, seconds, backend=backend, seed=args.seed, workers=max(1, args.workers))
+                r = evaluation.run(path, scenarios, episodes, seconds, backend=backend, seed=args.seed, workers=max(1, args.workers),
+                                   ground_name=args.ground)
             except (evaluation.EvaluationError, ValueError) as e:
                 common.fail(str(e))
+            entry["ground"] = r.ground
             per = entry["shifts"].setdefault(backend, {})
             for (key, v), s in zip(points, r.summaries):
                 per.setdefault(key, []).append({"value": v, "success_rate": s["success_rate"], "distance_m_mean": s["distance_m_mean"]})
@@ -149,6 +152,9 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     p = common.parser(NAME, __doc__)
     p.add_argument("--policies", default="masked=slope", help="NAME=PATH,... (PATH a .npz or slope|stair|command)")
+    p.add_argument("--ground", default=None, choices=("hfield", "boxes"),
+                   help="what the terrain is made of (default: each policy's training ground); compare policies "
+                        "trained on different grounds on one")
     args = p.parse_args(argv)
     run(args, argv)
     return 0
