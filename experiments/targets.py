@@ -21,7 +21,7 @@ the three committed policies):
   front (0 deg), the left (90 deg) and the right (270 deg), 16 episodes of 10 s each (6 s after the push);
   recovered = did not fall; >= 80 % per direction.
 
-    python experiments/targets.py                 # measure the two rows (about 2 min on 2 cores), write the table
+    python experiments/targets.py                 # measure the two rows (about 3 min on 2 cores), write the table
     python experiments/targets.py --table-only    # the table again from the folders, measuring nothing
     python experiments/targets.py --quick         # 2 episodes of 4 s (push at 2 s): a look, not the figures
 
