@@ -130,6 +130,15 @@ def results_folder(results_root, name: str) -> str | None:
     return next((n for n in (name, f"{name}-quick") if (root / n / "results.json").is_file()), None)
 
 
+def load_results(results_root, name: str):
+    """(the results.json document, its folder name) of experiment `name` under results_root (the full run's
+    folder, else the quick one: results_folder), or (None, None) when neither exists."""
+    folder = results_folder(results_root, name)
+    if folder is None:
+        return None, None
+    return json.load(open(pathlib.Path(results_root) / folder / "results.json")), folder
+
+
 def summary_row(summary: dict, **extra) -> dict:
     """A flat row: the extra keys first, then the evaluation summary's."""
     return dict(extra) | dict(summary)

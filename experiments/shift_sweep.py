@@ -27,7 +27,6 @@ shift_sweep.png (success above, distance below, one column per shift, a line per
 
 from __future__ import annotations
 
-import json
 import pathlib
 import sys
 
@@ -124,11 +123,9 @@ def _figure(doc, path) -> None:
 
 
 def report(results_root) -> str:
-    root = pathlib.Path(results_root)
-    folder = common.results_folder(root, NAME)
-    if folder is None:
+    doc, folder = common.load_results(results_root, NAME)
+    if doc is None:
         return ""
-    doc = json.load(open(root / folder / "results.json"))
     lines = ["## Dynamics shifts: success against the size of the shift (issue 15, the paper's mask claim)", "",
              f"From `{folder}/` ({doc['episodes']} episodes of {doc['seconds']:g} s of each policy's training set per "
              "point). Success rate (mean distance, m):", ""]

@@ -80,11 +80,6 @@ def measure(args) -> dict:
 
 # ---------------------------------------------------------------------------------------------- assemble
 
-def _load(root: pathlib.Path, name: str):
-    folder = common.results_folder(root, name)
-    return (json.load(open(root / folder / "results.json")), folder) if folder else (None, None)
-
-
 def _limit(limits, policy: str, kind: str):
     """(value, status) of a native limit, or (None, why) when it was not measured."""
     try:
@@ -103,9 +98,9 @@ def _fmt_limit(value, status, unit: str) -> str:
 
 def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
     """The table: one dict per row with target, measured, met (True / False / None: not measured), source."""
-    limits, lf = _load(root, "limits")
-    cot, cf = _load(root, "cot")
-    rob, rf = _load(root, "robustness")
+    limits, lf = common.load_results(root, "limits")
+    cot, cf = common.load_results(root, "cot")
+    rob, rf = common.load_results(root, "robustness")
     out = []
 
     def limit_row(policy, kind, unit, target, ok):
@@ -192,10 +187,9 @@ def table(rows_: list[dict]) -> str:
 
 def report(results_root) -> str:
     root = pathlib.Path(results_root)
-    folder = common.results_folder(root, NAME)
-    if folder is None:
+    doc, _ = common.load_results(root, NAME)
+    if doc is None:
         return ""
-    doc = json.load(open(root / folder / "results.json"))
     text = table(rows(root, doc.get("measured")))  # assembled again: the other folders may be newer
     m = doc.get("measured")
     how = ("" if not m else f" Torso bands: the committed policies on their training sets, {m['episodes']} episodes of "
