@@ -8,6 +8,7 @@
 #   bash experiments/gpu_session.sh train slope command   # several tasks side by side on the one GPU
 #   bash experiments/gpu_session.sh train slope@0 slope@1 # one task, two seeds side by side
 #   bash experiments/gpu_session.sh train slope slope+dense  # issue 15: the task's mask and the dense matrix
+#   bash experiments/gpu_session.sh train slope slope+rand   # issue 15: without and with dynamics randomisation
 #   bash experiments/gpu_session.sh train-all    # the same for the three tasks
 #   bash experiments/gpu_session.sh same-seed    # slope, seed 0, twice side by side for ${ITERATIONS:-3}
 #                                                # iterations: are the metrics identical (with each other
@@ -54,13 +55,17 @@ case "$stage" in
     mem_fraction=$(awk -v n=$# 'BEGIN { f = 0.9 / n; print (f > 0.75 ? 0.75 : f) }')
     runs=${RUNS:-/tmp/runs}
     mkdir -p "$runs"
-    # RUN = TASK[+dense][@SEED]: +dense trains the dense 5x12 matrix (train --dense), named TASK_dense
+    # RUN = TASK[+dense][+rand][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +rand with
+    # dynamics randomisation (train --randomize; RANDOMIZE=1: every run), named TASK[_dense][_rand][_seedSEED]
     base_of() { echo "${1%@*}"; }
-    task_of() { b=$(base_of "$1"); echo "${b%+dense}"; }
-    name_of() { b=$(base_of "$1"); n="${b%+dense}"; [ "$b" != "$n" ] && n="${n}_dense"
+    task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
+    name_of() { b=$(base_of "$1"); n="${b%%+*}"
+                case "$b" in *+dense*) n="${n}_dense" ;; esac
+                case "$b" in *+rand*) n="${n}_rand" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
+    rand_of() { case "$1" in *+rand*) echo --randomize ;; *) [ "${RANDOMIZE:-0}" = 1 ] && echo --randomize ;; esac; }
     copy_out() {
       for spec in $specs; do
         name=$(name_of "$spec")
@@ -73,7 +78,7 @@ case "$stage" in
       name=$(name_of "$spec")
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
-        --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $([ "${RANDOMIZE:-0}" = 1 ] && echo --randomize) \
+        --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") \
         --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
