@@ -15,7 +15,8 @@ import math
 import os
 import pathlib
 import sys
-import tempfile
+
+from mjx_digit import runlog
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "experiments" / "policies"
@@ -65,29 +66,19 @@ def _clean(obj):
     return obj
 
 
-def _atomic(path: pathlib.Path, write) -> None:
+def write_atomic(path, write) -> None:
+    """runlog.write_atomic (temporary file, fsync, rename, directory sync), its folder made first."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's file is private (0600); a result is an ordinary file
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    runlog.write_atomic(str(path), write)
 
 
 def write_text(path, text: str) -> None:
-    _atomic(path, lambda f: f.write(text.encode()))
+    write_atomic(path, lambda f: f.write(text.encode()))
 
 
 def write_json(path, obj) -> None:
-    _atomic(path, lambda f: f.write((json.dumps(_clean(obj), indent=1, allow_nan=False) + "\n").encode()))
+    write_atomic(path, lambda f: f.write((json.dumps(_clean(obj), indent=1, allow_nan=False) + "\n").encode()))
 
 
 def write_csv(path, rows: list[dict]) -> None:
@@ -100,7 +91,7 @@ def write_csv(path, rows: list[dict]) -> None:
         w.writeheader()
         for r in rows:
             w.writerow({k: ("" if v is None or (isinstance(v, float) and not math.isfinite(v)) else v) for k, v in _clean(r).items()})
-    _atomic(path, lambda f: f.write(buf.getvalue().encode()))
+    write_atomic(path, lambda f: f.write(buf.getvalue().encode()))
 
 
 def figure(*args, **kwargs):
@@ -119,7 +110,7 @@ def save_figure(fig, path) -> None:
     import matplotlib.pyplot as plt
 
     fig.tight_layout()
-    _atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
     plt.close(fig)
 
 

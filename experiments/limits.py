@@ -363,7 +363,7 @@ def plot(res: dict, path: pathlib.Path) -> None:
 def write_outputs(res: dict, out: pathlib.Path) -> None:
     common.write_json(out / "results.json", res)
     common.write_csv(out / "limits.csv", csv_rows(res))
-    common._atomic(out / "table.md", lambda f: f.write(table_md(res).encode()))
+    common.write_atomic(out / "table.md", lambda f: f.write(table_md(res).encode()))
     plot(res, out / "limits.png")
 
 

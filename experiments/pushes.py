@@ -216,7 +216,7 @@ def _recovery_figure(doc, path):
 
 def _atomic_png(fig, path, plt):
     # colorbar over several axes does not mix with tight_layout; save without it
-    common._atomic(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
+    common.write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
     plt.close(fig)
 
 

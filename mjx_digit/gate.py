@@ -73,10 +73,6 @@ def line(verdict: dict[str, Any]) -> str:
             f"{verdict['gate']['episodes']} x {verdict['gate']['seconds']:g} s on {verdict['terrain']})")
 
 
-def write(path: str, verdict: dict[str, Any]) -> None:
-    runlog.write_json_atomic(path, verdict)
-
-
 def main(argv=None) -> int:
     d = GateConfig()
     p = argparse.ArgumentParser(prog="python -m mjx_digit.gate", description=__doc__.split("\n\n")[0])
@@ -101,7 +97,7 @@ def main(argv=None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     if args.out:
-        write(args.out, verdict)
+        runlog.write_json_atomic(args.out, verdict)
     print(json.dumps(verdict) if args.json else line(verdict))
     return 0 if verdict["passed"] else 1
 

@@ -396,7 +396,7 @@ def _gate(policy_path: str, run_dir: str, seed: int) -> None:
     from mjx_digit import gate
 
     verdict = gate.check(policy_path, seed=seed, workers=os.cpu_count() or 1)
-    gate.write(os.path.join(run_dir, "gate.json"), verdict)
+    runlog.write_json_atomic(os.path.join(run_dir, "gate.json"), verdict)
     print(gate.line(verdict))
 
 
