@@ -129,7 +129,10 @@ class ControlConfig:
     step_frequency: float = 2.0  # Hz, phase tau advances by step_frequency * control_dt
     touchdown_min_phase: float = 0.5  # a premature touchdown resets tau only after this phase
     swing_height: float = 0.08  # m, h of the semi-ellipse
-    nominal_toe: tuple = (0.006, 0.029, -0.90)  # m, (x, y, z) of the ellipse centre with zero shifts
+    # m, (x, y, z) of the ellipse centre with zero shifts. y: the feet walk at y = +-0.131 m (0.091 + 0.040),
+    # Digit's stance width (digit_facts.md section 12; 0.029, our first value, put them at +-0.120: with it
+    # the model lost a standing sideways push a public Digit model survives, issue 15)
+    nominal_toe: tuple = (0.006, 0.040, -0.90)
     nominal_height: float = 0.93  # m, pelvis height above the ground when walking (measured, flat)
     velocity_filter_tau: float = 0.05  # s, first-order filter on the torso velocity
     # s, age of the pose (torso attitude, toe positions, foot orientations) the controller observes, relative
@@ -254,7 +257,8 @@ class RandomizationConfig:
     push_seconds: float = 0.1
     push_window: tuple = (1.0, 6.5)  # s, when in the episode it starts, U(lo, hi)
     # The robot's actuators and contact where the model idealises them (issue 15): the foot-ground contact's
-    # solref time constant U(lo, hi) (the model 0.02, a public Digit model 0.005), and Digit's motor limits
+    # solref time constant U(lo, hi) (the model 0.008, a public Digit model 0.005; MuJoCo takes a value below
+    # two timesteps, 0.008 s, as 0.008), and Digit's motor limits
     # (actuator.py: torque-speed envelope, toe pitch/roll diamond) on in every randomised rollout
     contact_timeconst: tuple = (0.005, 0.02)
     torque_speed: bool = True

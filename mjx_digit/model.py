@@ -44,7 +44,7 @@ def _hfield_xml(cfg) -> str:
 
 def _boxes_xml() -> str:
     """The model XML with the plane `floor` replaced by two boxes per foot (ground.BOX_GEOMS), each in an
-    explicit contact pair with its foot only (the pairs' contact parameters are the plane's: defaults).
+    explicit contact pair with its foot only (the pairs' contact parameters are the foot-floor pairs').
     The boxes start as the flat landing under the stand pose; ground.window moves them."""
     from mjx_digit import ground
 
@@ -52,8 +52,10 @@ def _boxes_xml() -> str:
     world = root.find("worldbody")
     floor = world.find("geom[@name='floor']")
     contact = root.find("contact")
+    floor_pair = {}  # the foot-floor pairs' contact parameters (solref), which the boxes' pairs take over
     for pair in contact.findall("pair"):
         if pair.get("geom2") == "floor" or pair.get("geom1") == "floor":
+            floor_pair = {k: v for k, v in pair.attrib.items() if k not in ("geom1", "geom2")}
             contact.remove(pair)
     at = list(world).index(floor)
     world.remove(floor)
@@ -64,7 +66,7 @@ def _boxes_xml() -> str:
             if floor.get("material"):
                 box.set("material", floor.get("material"))
             world.insert(at, box)
-            ET.SubElement(contact, "pair", geom1=f"{side}_foot", geom2=name)
+            ET.SubElement(contact, "pair", geom1=f"{side}_foot", geom2=name, **floor_pair)
     return ET.tostring(root, encoding="unicode")
 
 

@@ -33,12 +33,12 @@ class Dynamics(NamedTuple):
     damping_scale: object  # (n_dof,) times dof_damping
     delay_steps: object  # () int32, simulation steps the joint command arrives late
     obs_noise: object  # (12,) std of the Gaussian noise added to each observation
-    contact_timeconst: object  # () s, time constant of the foot-ground contact (pair_solref[:, 0]; the model: 0.02)
+    contact_timeconst: object  # () s, time constant of the foot-ground contact (pair_solref[:, 0]; the model: 0.008)
     torque_speed: object  # () 1.0: the motors' torque-speed envelope (actuator.py), 0.0: ideal torque sources
     toe_coupling: object  # () 1.0: the toe motors' diamond of pitch/roll torques (actuator.py), 0.0: a box
 
 
-def nominal(n_body: int, n_dof: int, friction: float = 1.0, timeconst: float = 0.02) -> Dynamics:
+def nominal(n_body: int, n_dof: int, friction: float = 1.0, timeconst: float = 0.008) -> Dynamics:
     """The model as it is (friction, timeconst: the model's foot pairs' coefficient and solref time constant)."""
     zero = jnp.asarray(0.0, jnp.float32)
     return Dynamics(jnp.ones(n_body), jnp.zeros((n_body, 3)), jnp.asarray(friction, jnp.float32), jnp.ones((2, 6)),
@@ -99,7 +99,7 @@ SPEC_KEYS = {  # name: (what, lowest, highest)
     "damping": ("every joint's damping times this", 0.0, 10.0),
     "delay_ms": ("the joint command reaches the motors this much later (rounded up to whole 4 ms steps)", 0.0, 8.0),
     "obs_noise": ("Gaussian noise on each observation, std as a fraction of its spread while walking", 0.0, 2.0),
-    "contact_s": ("time constant of the foot-ground contact, s (the model: 0.02; a public Digit model: 0.005)", 0.002, 0.1),
+    "contact_s": ("time constant of the foot-ground contact, s (the model: 0.008; a public Digit model: 0.005)", 0.002, 0.1),
     "torque_speed": ("1: the motors' torque-speed envelope (actuator.py); 0: ideal torque sources", 0.0, 1.0),
     "toe_coupling": ("1: the toe motors' diamond of pitch/roll torques (actuator.py); 0: independent limits", 0.0, 1.0),
 }
@@ -134,7 +134,7 @@ def parse_spec(spec: str) -> dict:
     return out
 
 
-def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: float, obs_scale, timeconst: float = 0.02) -> Dynamics:
+def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: float, obs_scale, timeconst: float = 0.008) -> Dynamics:
     """The Dynamics (NumPy) of a spec; keys not given keep the model's value (friction, timeconst: its foot
     pairs' friction and solref time constant)."""
     import math

@@ -110,10 +110,21 @@ TORSO_MASS = 15.028
 TORSO_COM = (0.0016, 0.0002, 0.2593)
 TORSO_INERTIA = (0.3762, 0.3442, 0.0985)
 # Arms (3.592 kg each) are rigid at Digit's standing arm pose: shoulder-roll + upper arm + shoulder-yaw
-# (3.040 kg) as one body, forearm (0.551 kg) as another. No joints: the paper holds them fixed.
+# (3.040 kg) as one body, forearm (0.551 kg) as another. No joints: the paper holds them fixed. Elbow and
+# hand in the pelvis frame as a public Digit v3 model stands (digit_facts.md section 12: the arms hang
+# down and out, elbows behind the shoulders; our first pose held them 8 cm further forward, moving the
+# whole-body CoM 1.7 cm forward). The upper arm's CoM lies UPPER_ARM_COM_FRACTION of the way from the
+# shoulder to the elbow, the forearm's FOREARM_COM_M along the forearm (Digit's elbow-body CoM, 0.108 m).
 SHOULDER = (-0.001, 0.12, 0.40)
-ELBOW = (0.02, 0.20, 0.17)
-HAND = (0.25, 0.21, 0.12)
+ELBOW = (-0.095, 0.317, 0.086)
+HAND = (0.137, 0.325, -0.18)
+UPPER_ARM_COM_FRACTION = 0.48
+FOREARM_COM_M = 0.108
+# Foot-ground contact time constant (s): a public Digit v3 model uses 0.005 at a 0.0005 s timestep; at
+# our 0.004 s MuJoCo clamps a time constant to at least two timesteps (its "refsafe"), so 0.008 is the
+# stiffest this timestep simulates. The default 0.02 was softer than the robot (issue 15: a standing
+# sideways push the public model survives felled ours; 0.005-0.008 alone restores it).
+FOOT_CONTACT_TIMECONST = 0.008
 
 PELVIS_HEIGHT = round(-(FOOT_BOX_CENTRE[2] - FOOT_HALF[2]) + 0.0005, 4)
 
@@ -178,13 +189,17 @@ def _leg(side: int, prefix: str) -> list[str]:
 def _arm(side: int, prefix: str) -> list[str]:
     s, e, h = (_mirror(p, side) for p in (SHOULDER, ELBOW, HAND))
     el = _sub(e, s)
+    fa = _sub(h, e)
+    fa_len = sum(x * x for x in fa) ** 0.5
+    upper_com = tuple(UPPER_ARM_COM_FRACTION * x for x in el)
+    fore_com = tuple(FOREARM_COM_M / fa_len * x for x in fa)
     return [
         f'    <body name="{prefix}upper_arm" pos="{_fmt(s)}">',
-        f'      <inertial pos="{_fmt(_mirror((0.01, 0.04, -0.11), side))}" mass="3.040" diaginertia="0.02 0.02 0.003"/>',
+        f'      <inertial pos="{_fmt(upper_com)}" mass="3.040" diaginertia="0.02 0.02 0.003"/>',
         f'      <geom class="visual" type="capsule" size="0.038" fromto="0 0 0 {_fmt(el)}"/>',
         f'      <body name="{prefix}forearm" pos="{_fmt(el)}">',
-        f'        <inertial pos="{_fmt(_mirror((0.1, 0.004, -0.02), side))}" mass="0.551" diaginertia="0.0097 0.0096 0.0003"/>',
-        f'        <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 {_fmt(_sub(h, e))}"/>',
+        f'        <inertial pos="{_fmt(fore_com)}" mass="0.551" diaginertia="0.0097 0.0096 0.0003"/>',
+        f'        <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 {_fmt(fa)}"/>',
         "      </body>",
         "    </body>",
     ]
@@ -244,8 +259,8 @@ def build() -> str:
         "    </body>",
         "  </worldbody>",
         "  <contact>",
-        '    <pair geom1="left_foot" geom2="floor"/>',
-        '    <pair geom1="right_foot" geom2="floor"/>',
+        f'    <pair geom1="left_foot" geom2="floor" solref="{FOOT_CONTACT_TIMECONST} 1"/>',
+        f'    <pair geom1="right_foot" geom2="floor" solref="{FOOT_CONTACT_TIMECONST} 1"/>',
         "  </contact>",
         "  <tendon>",
         *tendons,

@@ -24,11 +24,11 @@
       <geom class="visual" type="capsule" size="0.05" fromto="0.02 0 0.44 0.02 0 0.52"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
       <body name="left_upper_arm" pos="-0.001 0.12 0.4">
-        <inertial pos="0.01 0.04 -0.11" mass="3.040" diaginertia="0.02 0.02 0.003"/>
-        <geom class="visual" type="capsule" size="0.038" fromto="0 0 0 0.021 0.08 -0.23"/>
-        <body name="left_forearm" pos="0.021 0.08 -0.23">
-          <inertial pos="0.1 0.004 -0.02" mass="0.551" diaginertia="0.0097 0.0096 0.0003"/>
-          <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 0.23 0.01 -0.05"/>
+        <inertial pos="-0.04512 0.09456 -0.15072" mass="3.040" diaginertia="0.02 0.02 0.003"/>
+        <geom class="visual" type="capsule" size="0.038" fromto="0 0 0 -0.094 0.197 -0.314"/>
+        <body name="left_forearm" pos="-0.094 0.197 -0.314">
+          <inertial pos="0.0709702 0.00244725 -0.081371" mass="0.551" diaginertia="0.0097 0.0096 0.0003"/>
+          <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 0.232 0.008 -0.266"/>
         </body>
       </body>
     <body name="left_hip_roll" pos="-0.001 0.091 0">
@@ -72,11 +72,11 @@
       </body>
     </body>
       <body name="right_upper_arm" pos="-0.001 -0.12 0.4">
-        <inertial pos="0.01 -0.04 -0.11" mass="3.040" diaginertia="0.02 0.02 0.003"/>
-        <geom class="visual" type="capsule" size="0.038" fromto="0 0 0 0.021 -0.08 -0.23"/>
-        <body name="right_forearm" pos="0.021 -0.08 -0.23">
-          <inertial pos="0.1 -0.004 -0.02" mass="0.551" diaginertia="0.0097 0.0096 0.0003"/>
-          <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 0.23 -0.01 -0.05"/>
+        <inertial pos="-0.04512 -0.09456 -0.15072" mass="3.040" diaginertia="0.02 0.02 0.003"/>
+        <geom class="visual" type="capsule" size="0.038" fromto="0 0 0 -0.094 -0.197 -0.314"/>
+        <body name="right_forearm" pos="-0.094 -0.197 -0.314">
+          <inertial pos="0.0709702 -0.00244725 -0.081371" mass="0.551" diaginertia="0.0097 0.0096 0.0003"/>
+          <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 0.232 -0.008 -0.266"/>
         </body>
       </body>
     <body name="right_hip_roll" pos="-0.001 -0.091 0">
@@ -122,8 +122,8 @@
     </body>
   </worldbody>
   <contact>
-    <pair geom1="left_foot" geom2="floor"/>
-    <pair geom1="right_foot" geom2="floor"/>
+    <pair geom1="left_foot" geom2="floor" solref="0.008 1"/>
+    <pair geom1="right_foot" geom2="floor" solref="0.008 1"/>
   </contact>
   <tendon>
     <fixed name="left_achilles">
