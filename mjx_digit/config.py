@@ -129,9 +129,11 @@ class ControlConfig:
     step_frequency: float = 2.0  # Hz, phase tau advances by step_frequency * control_dt
     touchdown_min_phase: float = 0.5  # a premature touchdown resets tau only after this phase
     swing_height: float = 0.08  # m, h of the semi-ellipse
-    # m, (x, y, z) of the ellipse centre with zero shifts. y: the feet walk at y = +-0.131 m (0.091 + 0.040),
-    # Digit's stance width (digit_facts.md section 12; 0.029, our first value, put them at +-0.120: with it
-    # the model lost a standing sideways push a public Digit model survives, issue 15)
+    # m, (x, y, z) of the ellipse centre with zero shifts. y: with zero lateral shifts a foot lands at
+    # y = +-0.131 m (0.091 + 0.040), Digit's stance width (digit_facts.md section 12; 0.029, our first value,
+    # put it at +-0.120: with that the model lost a standing sideways push a public Digit model survives,
+    # issue 15). The policy's lateral shifts move it from there (walking in place, the hand-tuned command
+    # policy's feet are 0.108 m apart in the median, 0.090 with the old value)
     nominal_toe: tuple = (0.006, 0.040, -0.90)
     nominal_height: float = 0.93  # m, pelvis height above the ground when walking (measured, flat)
     velocity_filter_tau: float = 0.05  # s, first-order filter on the torso velocity

@@ -75,3 +75,26 @@ def test_hfield_variant_same_robot():
     assert h.nq == flat.nq and h.nu == flat.nu and h.geom("floor").type == mujoco.mjtGeom.mjGEOM_HFIELD
     with pytest.raises(ValueError, match="unknown ground"):
         load_mj_model("ice")
+
+
+def test_standing_com_lies_behind_the_feet_as_on_digit():
+    """The arms at Digit's standing pose (issue 15): the whole-body CoM at the stand pose lies 3-4.5 cm behind
+    the centre of the feet (a public Digit v3 model: 4.0 cm; our first arm pose, 8 cm forward: 2.3 cm)."""
+    m = load_mj_model()
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    feet = np.mean([d.geom(f"{s}_foot").xpos for s in SIDES], axis=0)
+    behind = feet[0] - d.subtree_com[m.body("torso").id][0]
+    assert 0.03 <= behind <= 0.045, behind
+    assert abs(d.subtree_com[m.body("torso").id][1] - feet[1]) < 1e-3  # and centred between them
+
+
+@pytest.mark.parametrize("ground", ["flat", "hfield", "boxes"])
+def test_every_foot_contact_is_as_stiff_as_the_timestep_allows(ground):
+    """Foot-ground solref 0.008 s on every ground (issue 15; the default 0.02 was softer than the robot),
+    two timesteps: MuJoCo simulates nothing stiffer at 0.004 s."""
+    m = load_mj_model(ground, TerrainConfig())
+    assert m.npair == (4 if ground == "boxes" else 2)
+    np.testing.assert_allclose(m.pair_solref[:, 0], build_digit_xml.FOOT_CONTACT_TIMECONST)
+    assert build_digit_xml.FOOT_CONTACT_TIMECONST == pytest.approx(2 * m.opt.timestep)
