@@ -150,8 +150,14 @@ class ControlConfig:
     stance_kp: tuple = (0.0, 300.0, 0.0, 2500.0, 0.0, 0.0)
     stance_kd: tuple = (0.0, 10.0, 0.0, 40.0, 0.0, 0.0)
     # Torso regulation (Section III-C, "Torso Regulation"): P/D on torso roll (hip roll) and pitch (hip pitch)
-    torso_kp: tuple = (1200.0, 1200.0)
-    torso_kd: tuple = (120.0, 120.0)
+    # Roll (2400, 240) since issue 15, was (1200, 120): with the softer roll loop the torso rolled about +-3
+    # deg every step, outside the paper's +-1.5 deg band 56-60 % of the time. Measured natively with the
+    # hand-tuned starts, 16 x 20 s of each training set (BENCHMARKS "A stiffer torso roll loop"): share of
+    # steps within the roll band 0.40 / 0.48 / 0.44 -> 1.00 / 0.99 / 1.00 (slope / stair / command),
+    # success 0.94 / 0.38 / 1.00 -> 1.00 / 0.62 / 1.00; with the robot's contact, motors and 8 ms delay,
+    # pi_slope's start 0.56 -> 1.00. Doubling again (4800) bought nothing more.
+    torso_kp: tuple = (2400.0, 1200.0)
+    torso_kd: tuple = (240.0, 120.0)
     # Ankle regulation (Section III-C): constant offsets of our model, the analogues of the paper's
     # 0.366 (Digit's 21.5 deg hip splay: ours has none, so 0) and 0.065 (toe-pitch ref - hip-pitch ref).
     ankle_roll_offset: float = 0.0
