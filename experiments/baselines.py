@@ -146,7 +146,8 @@ def train(args, out: pathlib.Path) -> dict:
         with open(out / f"{name}.log", "w") as log:
             rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
         wall = time.perf_counter() - t0
-        entry = {"algo": algo, "preset": preset, "command": " ".join(cmd[1:]), "exit_code": rc, "launch_to_end_s": wall}
+        entry = {"algo": algo, "preset": preset, "command": " ".join(cmd[1:]), "exit_code": rc, "launch_to_end_s": wall,
+                 "minutes": None if algo == "brax-ars" else args.minutes}  # its own cap: trainers may run in separate calls
         src = run_dir / "policy.npz"
         if rc == 0 and src.exists():
             shutil.copy(src, pols / f"{name}.npz")
@@ -229,15 +230,16 @@ def report(results_root) -> str:
     lines = ["## Baselines: joint-space PPO and brax's ARS beside ours (Section V-A)", ""]
     tr = json.load(open(d / "training.json")) if (d / "training.json").exists() else None
     if tr:
-        lines += [f"Training on the slope task, each capped at {tr['minutes']:g} min (brax ARS: an env-step budget):", "",
-                  "| trainer | parameters | to >= 90 % survival (s) | env steps then | final survival | launch to end (s) |",
-                  "|---|---|---|---|---|---|"]
+        lines += ["Training on the slope task, each capped at its minutes (brax ARS: an env-step budget):", "",
+                  "| trainer | cap (min) | parameters | to >= 90 % survival (s) | env steps then | final survival | launch to end (s) |",
+                  "|---|---|---|---|---|---|---|"]
         for name, e in tr["trainers"].items():
             ts = e.get("to_survival", {})
             reached = _f(ts.get('wall_s'), 0) if ts.get('reached') else 'not reached'
             if e.get("exit_code"):  # a trainer that crashed is not one that failed to learn
                 reached += f" (the run failed: exit {e['exit_code']}, `{name}.log`)"
-            lines.append(f"| {LABEL.get(name, name)} | {e.get('parameters', '-')} | {reached} | "
+            cap = e.get("minutes", tr.get("minutes")) if e.get("algo") != "brax-ars" else None  # older records: one cap for all
+            lines.append(f"| {LABEL.get(name, name)} | {_f(cap, 1) if cap else '-'} | {e.get('parameters', '-')} | {reached} | "
                          f"{ts.get('env_steps') or '-'} | {_f(ts.get('final_survival'))} | {_f(e['launch_to_end_s'], 0)} |")
         lines.append("")
     res = json.load(open(d / "results.json")) if (d / "results.json").exists() else None

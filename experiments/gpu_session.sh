@@ -8,7 +8,7 @@
 #   bash experiments/gpu_session.sh train slope command   # several tasks side by side on the one GPU
 #   bash experiments/gpu_session.sh train slope@0 slope@1 # one task, two seeds side by side
 #   bash experiments/gpu_session.sh train slope slope+dense  # issue 15: the task's mask and the dense matrix
-#   bash experiments/gpu_session.sh train slope slope+rand   # issue 15: without and with dynamics randomisation
+#   bash experiments/gpu_session.sh train slope slope+fixed  # issue 15: with (the default) and without dynamics randomisation
 #   bash experiments/gpu_session.sh train-all    # the same for the three tasks
 #   bash experiments/gpu_session.sh same-seed    # slope, seed 0, twice side by side for ${ITERATIONS:-3}
 #                                                # iterations: are the metrics identical (with each other
@@ -47,7 +47,7 @@ case "$stage" in
     # would exceed what comes back); each run's metrics.csv and policy.npz (exported at every checkpoint)
     # are copied out as NAME_metrics.csv and NAME_policy.npz as they are written, so a call cut short still
     # returns them. GATE=1: each training ends with the sim-to-sim gate (train --gate, NAME_gate.json; about 1-2 min more);
-    # RANDOMIZE=1 trains with dynamics randomisation (issue 15).
+    # Dynamics randomisation is on (train's default); RANDOMIZE=0 turns it off for every run (issue 15).
     specs=${*:2}
     [ "$stage" = train-all ] && specs="slope stair command"
     [ -n "$specs" ] || { echo "usage: gpu_session.sh train slope|stair|command[@SEED] [...]" >&2; exit 2; }
@@ -55,17 +55,20 @@ case "$stage" in
     mem_fraction=$(awk -v n=$# 'BEGIN { f = 0.9 / n; print (f > 0.75 ? 0.75 : f) }')
     runs=${RUNS:-/tmp/runs}
     mkdir -p "$runs"
-    # RUN = TASK[+dense][+rand][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +rand with
-    # dynamics randomisation (train --randomize; RANDOMIZE=1: every run), named TASK[_dense][_rand][_seedSEED]
+    # RUN = TASK[+dense][+rand|+fixed][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed without
+    # dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of session
+    # 12's runs), named TASK[_dense][_rand|_fixed][_seedSEED]
     base_of() { echo "${1%@*}"; }
     task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
     name_of() { b=$(base_of "$1"); n="${b%%+*}"
                 case "$b" in *+dense*) n="${n}_dense" ;; esac
                 case "$b" in *+rand*) n="${n}_rand" ;; esac
+                case "$b" in *+fixed*) n="${n}_fixed" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
-    rand_of() { case "$1" in *+rand*) echo --randomize ;; *) [ "${RANDOMIZE:-0}" = 1 ] && echo --randomize ;; esac; }
+    rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
+                *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
     copy_out() {
       for spec in $specs; do
         name=$(name_of "$spec")

@@ -254,9 +254,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--ground", choices=("flat", "hfield", "boxes"),
                         help="the ground the terrains are made of (default: the task's: command a plane, "
                              "slope and stair the box ground; see mjx_digit/ground.py)")
-    parser.add_argument("--randomize", action="store_true",
+    parser.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=None,
                         help="dynamics randomisation of the rollouts (masses, friction, motor strength, damping, "
-                             "command delay, observation noise, pushes; config.RandomizationConfig)")
+                             "command delay, observation noise, pushes, the robot's contact and motor limits; "
+                             "config.RandomizationConfig). ARS: on unless --no-randomize (the committed policies "
+                             "are trained with it; off trained no better, BENCHMARKS.md)")
     parser.add_argument("--compile-cache", default=os.environ.get("MJX_DIGIT_COMPILE_CACHE", DEFAULT_COMPILE_CACHE),
                         help="directory of JAX's persistent compilation cache (a second launch of the same "
                              "configuration does not recompile); '' turns it off (default: "
@@ -309,7 +311,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds,
                                                      **({"ground": args.ground} if args.ground else {}),
                                                      **({"randomization": RandomizationConfig(enabled=True)}
-                                                        if args.randomize else {}))
+                                                        if args.randomize is not False else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
@@ -409,7 +411,8 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     from mjx_digit import baselines
 
     given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
-    given += [flag for flag, on in (("--randomize", args.randomize), ("--dense", args.dense), ("--init", args.init)) if on]
+    given += [flag for flag, on in (("--randomize", args.randomize is True), ("--no-randomize", args.randomize is False),
+                                     ("--dense", args.dense), ("--init", args.init)) if on]
     if given:
         parser.error(f"{' '.join(given)}: ARS options, not taken by "
                      f"--algo {args.algo} (its settings: config.BASELINE_PRESETS)")

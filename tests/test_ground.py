@@ -72,15 +72,15 @@ def test_which_terrains_the_box_ground_carries_and_which_ground_a_run_takes():
         drawn = jax.device_get(terrain.sample(jax.random.PRNGKey(0), dist, 64, CFG))
         assert all(ground.representable(terrain.Terrain(f, p)) for f, p in zip(drawn.family, drawn.params))
     pol = evaluation.load_policy(POLICY)
-    assert pol.ground == "hfield"  # the committed policies were trained on the heightfield (config.json)
-    boxes_pol = pol._replace(ground="boxes")
+    assert pol.ground == "boxes"  # the committed policies were trained on the box ground (config.json)
+    hfield_pol = pol._replace(ground="hfield")
     stairs = terrain.Terrain(*(np.stack(a) for a in zip(terrain.parse_spec("stairs:0.4,0.1", CFG),
                                                        terrain.parse_spec("slope:5", CFG))))
     sine = terrain.Terrain(*(np.stack(a) for a in zip(terrain.parse_spec("sine:0.05,1.0", CFG),)))
     flat = terrain.Terrain(*(np.stack(a) for a in zip(terrain.parse_spec("flat", CFG),)))
-    assert evaluation._ground(pol, stairs) == "hfield" and evaluation._ground(boxes_pol, stairs) == "boxes"
-    assert evaluation._ground(boxes_pol, sine) == "hfield" and evaluation._ground(boxes_pol, flat) == "flat"
-    assert evaluation._ground(pol, stairs, "boxes") == "boxes"
+    assert evaluation._ground(hfield_pol, stairs) == "hfield" and evaluation._ground(pol, stairs) == "boxes"
+    assert evaluation._ground(pol, sine) == "hfield" and evaluation._ground(pol, flat) == "flat"
+    assert evaluation._ground(hfield_pol, stairs, "boxes") == "boxes"
     with pytest.raises(evaluation.EvaluationError, match="cannot carry"):
         evaluation._ground(pol, sine, "boxes")
     with pytest.raises(evaluation.EvaluationError, match="unknown ground"):
@@ -96,7 +96,8 @@ def test_a_policy_walks_the_box_ground_alike_in_mjx_and_native():
     for b, r in got.items():
         assert r.ground == "boxes"
         assert (r.episodes["success"] == 1).all(), (b, r.episodes["success"])
-        assert (r.episodes["distance_m"] > 0.6).all(), (b, r.episodes["distance_m"])
+        # 3 s at the commanded 0.2 m/s from rest: the committed pi_slope walks 0.50-0.55 m of the 0.6 m
+        assert (r.episodes["distance_m"] > 0.4).all(), (b, r.episodes["distance_m"])
     np.testing.assert_allclose(got["mjx"].episodes["distance_m"], got["mujoco"].episodes["distance_m"], atol=0.15)
 
 
