@@ -487,8 +487,8 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
               "pd_kd": np.ones(12), "ankle_offsets": np.zeros(2), "torso_gains": np.ones(4)}
     calls = []
 
-    def make_task(task, preset, episode_seconds=None):
-        calls.append((task, preset))
+    def make_task(task, preset, episode_seconds=None, randomization=None):
+        calls.append((task, preset, randomization is not None and randomization.enabled))  # on unless --no-randomize
         return toy_rollout, M0, MASK, {"model_sha256": "0" * 64, "export_fields": extras,
                                        "episode_seconds": TOY_STEPS, "step_seconds": 1.0,
                                        "config": {"terrain": TOY_CFG, "gains": np.ones(2)}}
@@ -504,7 +504,7 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     assert f"{tmp_path / 'typo'} holds no run" in capsys.readouterr().err and not (tmp_path / "typo").exists()
     assert train.main(args) == 0
     out = capsys.readouterr().out
-    assert '"episodes_per_direction": 1' in out and "it 3/3" in out and calls == [("stair", "smoke")] * 2
+    assert '"episodes_per_direction": 1' in out and "it 3/3" in out and calls == [("stair", "smoke", True)] * 2
     policy = load_policy(str(run_dir / "policy.npz"), expected_model_sha256="0" * 64)
     assert policy.task == "stair"
     saved = json.loads(policy.config)
@@ -534,6 +534,9 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     assert pol.mask.all() and not np.asarray(MASK).all() and np.any(pol.M[~np.asarray(MASK)] != 0)
     assert json.loads(pol.config)["run"]["mask"] == "dense"
     assert train.main(dense[:-1] + ["--resume"]) == 2  # a dense run does not resume as a masked one
+    fixed = dense[:-1] + ["--no-randomize"]
+    fixed[fixed.index(str(tmp_path / "dense"))] = str(tmp_path / "fixed")
+    assert train.main(fixed) == 0 and calls[-1] == ("stair", "smoke", False)  # randomisation off, only when asked
     capsys.readouterr()
 
 
