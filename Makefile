@@ -54,6 +54,10 @@ figures: $(STAMP)
 	  --out experiments/media/training_h200.png
 	$(PY) experiments/plot_training.py experiments/results/h100_slope/slope_metrics.csv \
 	  --out experiments/media/training_h100_slope.png
+	$(PY) experiments/plot_training.py experiments/results/retrain_h100/slope_rand_metrics.csv \
+	  experiments/results/retrain_h100/stair_rand_metrics.csv experiments/results/retrain_h100/command_rand_metrics.csv \
+	  experiments/results/retrain_h100/slope_fixed_metrics.csv experiments/results/retrain_h100/slope_dense_fixed_metrics.csv \
+	  --out experiments/media/training_h100_retrain.png
 
 # A video of one native MuJoCo episode (README "Videos"); ARGS replaces the default, e.g.
 # `make video ARGS="--policy hand-tuned-stair --terrain stairs:0.4,0.085 --out runs/videos/stairs.mp4"`.
