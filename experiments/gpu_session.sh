@@ -45,15 +45,19 @@ case "$stage" in
     # one machine start; together they take 90 % of the GPU's memory (75 % when alone). The run
     # directories (named TASK or TASK_seedSEED) stay outside $OUT (their TensorBoard and checkpoint files
     # would exceed what comes back); each run's metrics.csv and policy.npz (exported at every checkpoint)
-    # are copied out as NAME_metrics.csv and NAME_policy.npz as they are written, so a call cut short still
+    # are copied out as NAME_metrics.csv and NAME_policy.npz (where they would pass the 8 files a call returns: train_runs.tar.gz) as they
+    # are written, so a call cut short still
     # returns them. GATE=1: each training ends with the sim-to-sim gate (train --gate, NAME_gate.json; about 1-2 min more);
     # Dynamics randomisation is on (train's default); RANDOMIZE=0 turns it off for every run (issue 15).
     specs=${*:2}
     [ "$stage" = train-all ] && specs="slope stair command"
     [ -n "$specs" ] || { echo "usage: gpu_session.sh train slope|stair|command[@SEED] [...]" >&2; exit 2; }
     set -- $specs
+    per_run=$([ "${GATE:-0}" = 1 ] && echo 3 || echo 2)
+    archive=$([ $(( $# * per_run + 2 )) -gt 8 ] && echo 1 || echo 0)  # + card.txt and eval.jsonl
     mem_fraction=$(awk -v n=$# 'BEGIN { f = 0.9 / n; print (f > 0.75 ? 0.75 : f) }')
-    runs=${RUNS:-/tmp/runs}
+    # a fresh directory per call: a second call on a still-warm machine must not find the first one's runs
+    runs=${RUNS:-$(mktemp -d /tmp/runs.XXXXXX)}
     mkdir -p "$runs"
     # RUN = TASK[+dense][+rand|+fixed][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed without
     # dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of session
@@ -69,13 +73,20 @@ case "$stage" in
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
     rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
                 *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
+    # A call returns at most 8 files: where the runs' files would pass that they travel as one archive,
+    # train_runs.tar.gz (NAME/metrics.csv, NAME/policy.npz, NAME/gate.json), replaced atomically.
     copy_out() {
+      files=""
       for spec in $specs; do
         name=$(name_of "$spec")
         for f in metrics.csv policy.npz gate.json; do
-          [ -f "$runs/$name/$f" ] && cp "$runs/$name/$f" "$OUT/${name}_$f"
+          [ -f "$runs/$name/$f" ] || continue
+          if [ "$archive" = 0 ]; then cp "$runs/$name/$f" "$OUT/${name}_$f"; else files="$files $name/$f"; fi
         done
       done
+      if [ -n "$files" ]; then
+        tar czf "$OUT/.train_runs.tar.gz" -C "$runs" $files && mv "$OUT/.train_runs.tar.gz" "$OUT/train_runs.tar.gz"
+      fi
     }
     for spec in $specs; do
       name=$(name_of "$spec")
