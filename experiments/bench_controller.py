@@ -41,7 +41,7 @@ def bench(task: str, batch: int, seconds: float) -> dict:
     ix = indices()
     mx = put_mjx(env.mj_model())
     sim_steps = env.n_control * env.n_sub
-    ters = terrain.sample(jax.random.PRNGKey(0), envlib.TASK_TERRAIN[task], batch, env.terrain_cfg)
+    ters = terrain.sample(jax.random.PRNGKey(0), terrain.training_distribution(task), batch, env.terrain_cfg)
     mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
     keys = jax.random.split(jax.random.PRNGKey(1), batch)
 

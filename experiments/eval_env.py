@@ -44,13 +44,13 @@ def _walker(task: str, path: str, env: envlib.Env):
     return pol.M, pol.obs_mean, pol.obs_std, pol.action_offset
 
 
-def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | None) -> dict:
+def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | None, terrain_set: str = "paper") -> dict:
     env_cfg = EnvConfig() if seconds is None else EnvConfig(episode_seconds=seconds)
     env = envlib.Env(task, env=env_cfg)
     M, mean, std, offset = (jnp.asarray(x) for x in _walker(task, path, env))
     mx = put_mjx(env.mj_model())
     k_ter, k_ep = jax.random.split(jax.random.PRNGKey(seed))
-    ters = terrain.sample(k_ter, envlib.TASK_TERRAIN[task], episodes, env.terrain_cfg)
+    ters = terrain.sample(k_ter, terrain.training_distribution(task, terrain_set), episodes, env.terrain_cfg)
     mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
 
     def one(m, key, ter):
@@ -64,7 +64,7 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
     n_obs = np.where(nan, 0.0, st.obs_count).sum()  # a NaN episode's statistics are left out, as in training
     obs_mean = np.where(nan[:, None], 0.0, st.obs_sum).sum(0) / n_obs
     obs_std = np.sqrt(np.maximum(np.where(nan[:, None], 0.0, st.obs_sumsq).sum(0) / n_obs - obs_mean**2, 0.0))
-    result = {"task": task, "policy": path, "episodes": episodes, "seed": seed, "seconds": env.env.episode_seconds,
+    result = {"task": task, "policy": path, "terrain_set": terrain_set, "episodes": episodes, "seed": seed, "seconds": env.env.episode_seconds,
               "survival": float(survived.mean()), "return_mean": float(st.ret.mean()),
               "distance_m_mean": float(st.metrics.distance.mean()),
               "nan_episodes": int(nan.sum()), "wall_s": round(time.perf_counter() - t0, 1), "device": str(jax.devices()[0]),
@@ -89,10 +89,14 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=32)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--seconds", type=float, default=None, help="episode length (default: the environment's, 7.5)")
+    p.add_argument("--terrain-set", default="paper", choices=terrain.TERRAIN_SETS,
+                   help="the task's training terrains: the paper's set or our wider one (terrain.py)")
     a = p.parse_args()
     if a.episodes < 1:
         p.error("--episodes must be >= 1")
-    print(json.dumps(evaluate(a.task, a.policy, a.episodes, a.seed, a.seconds)))
+    if a.terrain_set != "paper" and a.task == "command":
+        p.error("--terrain-set wide: the command task trains on flat ground only")
+    print(json.dumps(evaluate(a.task, a.policy, a.episodes, a.seed, a.seconds, a.terrain_set)))
 
 
 if __name__ == "__main__":

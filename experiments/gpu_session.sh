@@ -59,18 +59,24 @@ case "$stage" in
     # a fresh directory per call: a second call on a still-warm machine must not find the first one's runs
     runs=${RUNS:-$(mktemp -d /tmp/runs.XXXXXX)}
     mkdir -p "$runs"
-    # RUN = TASK[+dense][+rand|+fixed][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed without
-    # dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of session
-    # 12's runs), named TASK[_dense][_rand|_fixed][_seedSEED]
+    # RUN = TASK[+dense][+rand|+fixed][+wide][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
+    # without dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of
+    # session 12's runs), +wide on our wider terrain set (train --terrain-set wide; evaluated on both sets),
+    # +init starts from the committed experiments/policies/TASK.npz (train --init) instead of the hand-tuned
+    # start; named TASK[_dense][_rand|_fixed][_wide][_init][_seedSEED]
     base_of() { echo "${1%@*}"; }
     task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
     name_of() { b=$(base_of "$1"); n="${b%%+*}"
                 case "$b" in *+dense*) n="${n}_dense" ;; esac
                 case "$b" in *+rand*) n="${n}_rand" ;; esac
                 case "$b" in *+fixed*) n="${n}_fixed" ;; esac
+                case "$b" in *+wide*) n="${n}_wide" ;; esac
+                case "$b" in *+init*) n="${n}_init" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
+    wide_of() { case "$1" in *+wide*) echo --terrain-set wide ;; esac; }
+    init_of() { case "$1" in *+init*) echo --init "experiments/policies/$(task_of "$1").npz" ;; esac; }
     rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
                 *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
     # A call returns at most 8 files: where the runs' files would pass that they travel as one archive,
@@ -93,7 +99,7 @@ case "$stage" in
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
-        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") \
+        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(init_of "$spec") \
         --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
@@ -117,6 +123,10 @@ case "$stage" in
       name=$(name_of "$spec")
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout "${EVAL_SECONDS:-120}" ${PYTHON:-python3} experiments/eval_env.py --task "$(task_of "$spec")" \
         --policy "$runs/$name/policy.npz" --episodes "${EVAL_EPISODES:-256}" > "$runs/eval_${name}.json" 2> /dev/null &
+      case "$spec" in *+wide*)  # a wide-set policy on its own training set too (the line above: the paper's)
+        XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout "${EVAL_SECONDS:-120}" ${PYTHON:-python3} experiments/eval_env.py --task "$(task_of "$spec")" \
+          --policy "$runs/$name/policy.npz" --episodes "${EVAL_EPISODES:-256}" --terrain-set wide > "$runs/eval_${name}_on_wide.json" 2> /dev/null & ;;
+      esac
     done
     wait
     cat "$runs"/eval_*.json | grep "^{" > "$OUT/eval.jsonl"  # the JSON lines, without import warnings

@@ -75,7 +75,7 @@ class DigitEnv(base.Env):
 
     def reset(self, rng: jax.Array) -> base.State:
         k_ter, k_ep = jax.random.split(rng)
-        ter = terrain.sample(k_ter, envlib.TASK_TERRAIN[self.env.task], 1, self.env.terrain_cfg)
+        ter = terrain.sample(k_ter, terrain.training_distribution(self.env.task, self.env.terrain_set), 1, self.env.terrain_cfg)
         ter = jax.tree_util.tree_map(lambda x: x[0], ter)
         s = envlib.reset(self.env, self._mx, k_ep, ter)
         zero = jnp.asarray(0.0)

@@ -31,7 +31,6 @@ from mjx_digit.config import (PRESETS, ControlConfig, EnvConfig, EvalConfig, Joi
                               TerrainConfig, control_config)
 from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_mjx
 
-TASK_TERRAIN = {"slope": "slope", "stair": "stair", "command": "command"}  # training distribution
 # fold_in data of the keys of observation noise and of the rollouts' dynamics draws: fold_in(key, d) equals
 # split(key, n)[d] for d < n, so a small d would repeat a key already in use (the step's command key, the
 # rollout's episode key: split(key)[1])
@@ -77,9 +76,12 @@ class Env:
     eval_cfg: EvalConfig = EvalConfig()
     randomization: RandomizationConfig = RandomizationConfig()  # of training rollouts (make_rollout_fn)
     joint: JointSpaceConfig = JointSpaceConfig()  # the joint controller's
+    # terrain.TERRAIN_SETS: the training terrains of the rollouts, the paper's set or our wider one
+    terrain_set: str = "paper"
 
     def __post_init__(self):
         policy.check_task(self.task)
+        terrain.training_distribution(self.task, self.terrain_set)  # ValueError naming a bad set
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; expected one of {', '.join(CONTROLLERS)}")
         if self.ctrl is None:
@@ -383,7 +385,7 @@ def make_rollout_fn(env: Env, offset):
         member_offset = policy.offset_with_bias(offset, jnp.asarray(env.ctrl.action_scale), bias)
         half = P // 2
         k_ter, k_ep = jax.random.split(key)
-        ters = terrain.sample(k_ter, TASK_TERRAIN[env.task], half, env.terrain_cfg)
+        ters = terrain.sample(k_ter, terrain.training_distribution(env.task, env.terrain_set), half, env.terrain_cfg)
         ters = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), ters)
         keys = jax.random.split(k_ep, half)
         keys = jnp.concatenate([keys, keys])
@@ -429,10 +431,11 @@ def export_fields(env: Env, offset) -> dict:
 
 
 def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = "",
-              randomization: RandomizationConfig = RandomizationConfig()):
+              randomization: RandomizationConfig = RandomizationConfig(), terrain_set: str = "paper"):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
     episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's;
-    randomization: the dynamics randomisation of the rollouts (randomize.py; off by default)."""
+    randomization: the dynamics randomisation of the rollouts (randomize.py; off by default);
+    terrain_set: terrain.TERRAIN_SETS, the paper's training terrains or our wider ones."""
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
@@ -442,7 +445,7 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
     if not episode_seconds > 0:
         raise ValueError(f"episode_seconds must be > 0, got {episode_seconds}")
     env_cfg = dataclasses.replace(env_cfg, episode_seconds=episode_seconds)
-    env = Env(task, env=env_cfg, ground=ground, randomization=randomization)
+    env = Env(task, env=env_cfg, ground=ground, randomization=randomization, terrain_set=terrain_set)
     if env.ground == "flat" and task != "command":
         raise ValueError(f"the {task} task's terrains need a ground that carries them (hfield or boxes), not a plane")
     M0 = policy.hand_tuned(task, env.ctrl)
@@ -455,6 +458,8 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
         "step_seconds": env.ctrl.control_dt,
         "normalizer_prior": {"count": NORMALIZER_PRIOR_COUNT, "mean": mean0, "std": OBS_SCALE_PRIOR},
         "config": {"control": env.ctrl, "env": env_cfg, "terrain": env.terrain_cfg, "ground": env.ground,
-                   "randomization": env.randomization},
+                   "randomization": env.randomization,
+                   # only where not the paper's (the records of earlier runs, without the key, still resume)
+                   **({"terrain_set": terrain_set} if terrain_set != "paper" else {})},
     }
     return make_rollout_fn(env, offset), M0, policy.mask(task), extra_info

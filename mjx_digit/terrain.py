@@ -69,7 +69,14 @@ MIN_STEP_CELLS = 2  # a step needs at least this many grid cells of tread
 # Training sets of the paper, Section V-A.
 TRAIN_SLOPES_DEG = (-13.0, -11.0, -7.0, 0.0, 7.0, 11.0, 13.0)
 TRAIN_STAIRS = ((0.3, 0.05), (0.4, 0.085), (0.5, 0.1))  # (step length, step height), m
-DISTRIBUTIONS = ("slope", "stair", "command")
+# Our wider sets (issue 15: the paper's limits lie beyond its training sets: +25 / -20 deg, 15 cm risers):
+# the paper's entries and harder ones, so that a draw is the paper's terrain about half the time; risers
+# going down as well as up (the paper's set climbs only). A policy trained on one is reported beside the
+# zero-shot result of the paper's set (BENCHMARKS.md).
+TRAIN_SLOPES_WIDE_DEG = TRAIN_SLOPES_DEG + (-22.0, -18.0, 18.0, 22.0, 25.0)
+TRAIN_STAIRS_WIDE = TRAIN_STAIRS + ((0.5, 0.125), (0.55, 0.15), (0.5, -0.1), (0.55, -0.15))
+DISTRIBUTIONS = ("slope", "stair", "command", "slope-wide", "stair-wide")
+TERRAIN_SETS = ("paper", "wide")  # which training set of a task (training_distribution)
 
 FLOOR_GEOM = "floor"
 
@@ -292,14 +299,16 @@ def parse_spec(spec: str, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
 
 def sample(key: jax.Array, distribution: str, n: int, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
     """A batch of n terrains drawn uniformly from a training set of the paper (Section IV-B, sets of
-    Section V-A): `slope` (angles TRAIN_SLOPES_DEG), `stair` (TRAIN_STAIRS) or `command` (flat ground).
+    Section V-A): `slope` (angles TRAIN_SLOPES_DEG), `stair` (TRAIN_STAIRS) or `command` (flat ground),
+    or one of our wider sets `slope-wide` (TRAIN_SLOPES_WIDE_DEG), `stair-wide` (TRAIN_STAIRS_WIDE).
     jit-able with `distribution` and `n` static; raises ValueError for an unknown distribution."""
     if distribution == "command":
         return jax.tree_util.tree_map(jnp.asarray, _pack(FLAT, np.zeros((n, 0)), cfg))
-    if distribution == "slope":
-        family, table = SLOPE, np.asarray(TRAIN_SLOPES_DEG)[:, None]
-    elif distribution == "stair":
-        family, table = STAIRS, np.asarray(TRAIN_STAIRS)
+    if distribution in ("slope", "slope-wide"):
+        family = SLOPE
+        table = np.asarray(TRAIN_SLOPES_WIDE_DEG if distribution == "slope-wide" else TRAIN_SLOPES_DEG)[:, None]
+    elif distribution in ("stair", "stair-wide"):
+        family, table = STAIRS, np.asarray(TRAIN_STAIRS_WIDE if distribution == "stair-wide" else TRAIN_STAIRS)
     else:
         raise ValueError(f"unknown training distribution {distribution!r} (expected one of {DISTRIBUTIONS})")
     template = _pack(family, np.zeros((n, table.shape[1])), cfg)
@@ -307,6 +316,18 @@ def sample(key: jax.Array, distribution: str, n: int, cfg: TerrainConfig = Terra
     values = jnp.asarray(table, jnp.float32)[choice]
     params = jnp.asarray(template.params).at[:, 1 : 1 + table.shape[1]].set(values)
     return Terrain(jnp.asarray(template.family), params)
+
+
+def training_distribution(task: str, terrain_set: str = "paper") -> str:
+    """The training distribution of a task (slope, stair, command) in a terrain set (TERRAIN_SETS): the
+    paper's, or our wider one (the command task has only flat ground). ValueError names a bad name."""
+    if terrain_set not in TERRAIN_SETS:
+        raise ValueError(f"unknown terrain set {terrain_set!r} (expected one of {', '.join(TERRAIN_SETS)})")
+    if task not in ("slope", "stair", "command"):
+        raise ValueError(f"unknown task {task!r} (expected slope, stair or command)")
+    if terrain_set == "wide" and task == "command":
+        raise ValueError("the command task trains on flat ground: it has no wide terrain set")
+    return task if terrain_set == "paper" else f"{task}-wide"
 
 
 def from_spec(spec: str, key: jax.Array, n: int, cfg: TerrainConfig = TerrainConfig()) -> Terrain:

@@ -254,6 +254,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--ground", choices=("flat", "hfield", "boxes"),
                         help="the ground the terrains are made of (default: the task's: command a plane, "
                              "slope and stair the box ground; see mjx_digit/ground.py)")
+    parser.add_argument("--terrain-set", choices=("paper", "wide"), default="paper",
+                        help="the training terrains of slope and stair: the paper's sets (default) or our wider "
+                             "ones (slopes to -22 / +25 deg, risers to 15 cm up and down; terrain.py)")
     parser.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=None,
                         help="dynamics randomisation of the rollouts (masses, friction, motor strength, damping, "
                              "command delay, observation noise, pushes, the robot's contact and motor limits; "
@@ -311,7 +314,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds,
                                                      **({"ground": args.ground} if args.ground else {}),
                                                      **({"randomization": RandomizationConfig(enabled=True)}
-                                                        if args.randomize is not False else {}))
+                                                        if args.randomize is not False else {}),
+                                                     terrain_set=args.terrain_set)
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
@@ -412,7 +416,8 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
 
     given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
     given += [flag for flag, on in (("--randomize", args.randomize is True), ("--no-randomize", args.randomize is False),
-                                     ("--dense", args.dense), ("--init", args.init)) if on]
+                                     ("--dense", args.dense), ("--init", args.init),
+                                     ("--terrain-set", args.terrain_set != "paper")) if on]
     if given:
         parser.error(f"{' '.join(given)}: ARS options, not taken by "
                      f"--algo {args.algo} (its settings: config.BASELINE_PRESETS)")

@@ -485,10 +485,11 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
               "action_high": np.ones(5), "gait_frequency": 2.0,
               "swing_height": 0.1, "nominal_ellipse": np.ones(3), "pd_kp": np.ones(12),
               "pd_kd": np.ones(12), "ankle_offsets": np.zeros(2), "torso_gains": np.ones(4)}
-    calls = []
+    calls, sets = [], []
 
-    def make_task(task, preset, episode_seconds=None, randomization=None):
+    def make_task(task, preset, episode_seconds=None, randomization=None, terrain_set="paper"):
         calls.append((task, preset, randomization is not None and randomization.enabled))  # on unless --no-randomize
+        sets.append(terrain_set)
         return toy_rollout, M0, MASK, {"model_sha256": "0" * 64, "export_fields": extras,
                                        "episode_seconds": TOY_STEPS, "step_seconds": 1.0,
                                        "config": {"terrain": TOY_CFG, "gains": np.ones(2)}}
@@ -537,7 +538,14 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     fixed = dense[:-1] + ["--no-randomize"]
     fixed[fixed.index(str(tmp_path / "dense"))] = str(tmp_path / "fixed")
     assert train.main(fixed) == 0 and calls[-1] == ("stair", "smoke", False)  # randomisation off, only when asked
+    assert set(sets) == {"paper"}  # the paper's training terrains unless asked
+    wide = dense[:-1] + ["--terrain-set", "wide"]
+    wide[wide.index(str(tmp_path / "dense"))] = str(tmp_path / "wide")
+    assert train.main(wide) == 0 and sets[-1] == "wide"
     capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_info:
+        train.main(wide + ["--resume", "--terrain-set", "steep"])
+    assert exit_info.value.code == 2 and "invalid choice: 'steep'" in capsys.readouterr().err
 
 
 def test_progress_bar_redraws_on_a_terminal_and_prints_lines_otherwise():

@@ -264,7 +264,7 @@ def test_episode_reports_distance_and_tracking_of_the_command_walker():
     tracks the command within a few tenths of m/s."""
     env = E.Env("command", env=EnvConfig(episode_seconds=1.5))
     mx = put_mjx(env.mj_model())
-    ters = terrain.sample(jax.random.PRNGKey(0), E.TASK_TERRAIN["command"], 2, env.terrain_cfg)
+    ters = terrain.sample(jax.random.PRNGKey(0), terrain.training_distribution("command"), 2, env.terrain_cfg)
     M = jnp.asarray(policy.hand_tuned("command", env.ctrl))
     offset = jnp.asarray(policy.action_offset("command", env.ctrl, CFG.terrain_speed))
     zeros, ones = jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM)
@@ -467,3 +467,15 @@ def test_bad_spec_exit_code_and_valid_spec_runs():
     out = json.loads(ok.stdout)
     assert out["terrain"] == "slope:5" and out["episodes"] == 1
     assert out["summary"]["success_rate"] == 1.0  # standing 0.2 s on the flat landing before the slope
+
+
+def test_terrain_set_chooses_the_rollouts_training_terrains():
+    from mjx_digit import train
+
+    assert E.Env("slope", terrain_set="wide").terrain_set == "wide" and E.Env("stair").terrain_set == "paper"
+    with pytest.raises(ValueError, match="no wide terrain set"):
+        E.Env("command", terrain_set="wide")
+    with pytest.raises(ValueError, match="unknown terrain set 'steep'"):
+        E.Env("slope", terrain_set="steep")
+    choices = next(a.choices for a in train._parser()._actions if a.dest == "terrain_set")
+    assert tuple(choices) == terrain.TERRAIN_SETS  # train's flag offers exactly the sets terrain.py has

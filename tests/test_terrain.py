@@ -15,7 +15,7 @@ from mjx_digit.model import mjx as _mjx_module
 
 mjx = _mjx_module()
 
-from mjx_digit import terrain as T
+from mjx_digit import ground, terrain as T
 from mjx_digit.config import TerrainConfig
 
 CFG = TerrainConfig()
@@ -228,6 +228,25 @@ def test_sample_draws_the_paper_sets():
     assert not np.array_equal(T.sample(jax.random.PRNGKey(1), "slope", 50).params, s.params[:50])
     with pytest.raises(ValueError, match="unknown training distribution 'stairs'"):
         T.from_spec("train:stairs", key, 4)
+
+
+def test_wide_sets_hold_the_paper_sets_and_the_paper_limits():
+    key = jax.random.PRNGKey(0)
+    s = T.from_spec("train:slope-wide", key, 800)
+    drawn = {round(float(a), 3) for a in np.asarray(s.params[:, 1])}
+    assert drawn == set(T.TRAIN_SLOPES_WIDE_DEG) and set(T.TRAIN_SLOPES_DEG) < drawn
+    assert max(drawn) >= 25.0 and min(drawn) <= -20.0  # the paper's +25 / -20 deg limits are trained on
+    st = T.sample(key, "stair-wide", 800)
+    pairs = {(round(float(a), 3), round(float(b), 3)) for a, b in np.asarray(st.params[:, 1:3])}
+    assert pairs == set(T.TRAIN_STAIRS_WIDE) and set(T.TRAIN_STAIRS) < pairs
+    assert max(h for _, h in pairs) >= 0.15 and min(h for _, h in pairs) <= -0.15  # 15 cm up and down
+    for length, rise in T.TRAIN_STAIRS_WIDE:  # every wide terrain is one the box ground carries and parse_spec takes
+        assert ground.representable(T.parse_spec(f"stairs:{length},{rise}"))
+    assert T.training_distribution("slope") == "slope" and T.training_distribution("stair", "wide") == "stair-wide"
+    with pytest.raises(ValueError, match="no wide terrain set"):
+        T.training_distribution("command", "wide")
+    with pytest.raises(ValueError, match="unknown terrain set 'steep'"):
+        T.training_distribution("slope", "steep")
 
 
 def test_parse_spec_valid_forms():
