@@ -1,8 +1,9 @@
 """A policy in its training environment: unperturbed episodes of `mjx_digit.env` (the task's terrain
-distribution, initial noise, command schedule and terminations), batched in MJX. Prints one JSON object.
+distribution, initial noise, command schedule and terminations), batched in MJX. Prints one JSON line per policy.
 
     python experiments/eval_env.py --task command --policy runs/RUN/policy.npz --episodes 64
     python experiments/eval_env.py --task slope --policy hand-tuned --episodes 32
+    python experiments/eval_env.py --task slope --policy hand-tuned a/policy.npz b/policy.npz --terrain-set wide
 
 `survival` is the share of episodes alive at every control step (what the ARS metric `survival_rate`
 measures on the perturbed policies of an iteration); for the command task, `vel_err_mps_mean` is the mean
@@ -45,20 +46,33 @@ def _walker(task: str, path: str, env: envlib.Env):
 
 
 def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | None, terrain_set: str = "paper") -> dict:
+    """One policy (`hand-tuned` or PATH.npz) on `episodes` episodes of the task's training environment."""
+    return evaluate_many(task, [path], episodes, seed, seconds, terrain_set)[0]
+
+
+def evaluate_many(task: str, paths, episodes: int, seed: int, seconds: float | None, terrain_set: str = "paper") -> list:
+    """Several policies of one task on the same episodes, one compilation for all of them (the policy's
+    matrix, normaliser and offset are arguments of the compiled batch, not constants of it)."""
     env_cfg = EnvConfig() if seconds is None else EnvConfig(episode_seconds=seconds)
     env = envlib.Env(task, env=env_cfg)
-    M, mean, std, offset = (jnp.asarray(x) for x in _walker(task, path, env))
+    walkers = [tuple(jnp.asarray(x, jnp.float32) for x in _walker(task, path, env)) for path in paths]
     mx = put_mjx(env.mj_model())
     k_ter, k_ep = jax.random.split(jax.random.PRNGKey(seed))
     ters = terrain.sample(k_ter, terrain.training_distribution(task, terrain_set), episodes, env.terrain_cfg)
     mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
 
-    def one(m, key, ter):
+    def one(m, key, ter, M, mean, std, offset):
         return envlib.episode(env, m, M, mean, std, offset, key, ter)
 
+    batch = jax.jit(jax.vmap(one, in_axes=(axes, 0, 0, None, None, None, None)))
+    return [_summary(task, path, terrain_set, episodes, seed, env, ters,
+                     batch, (mxb, jax.random.split(k_ep, episodes), ters) + walker)
+            for path, walker in zip(paths, walkers)]
+
+
+def _summary(task, path, terrain_set, episodes, seed, env, ters, batch, args) -> dict:
     t0 = time.perf_counter()
-    out = jax.jit(jax.vmap(one, in_axes=(axes, 0, 0)))(mxb, jax.random.split(k_ep, episodes), ters)
-    st = jax.tree_util.tree_map(lambda x: np.asarray(x, np.float64), jax.device_get(out))
+    st = jax.tree_util.tree_map(lambda x: np.asarray(x, np.float64), jax.device_get(batch(*args)))
     nan = st.nan.astype(bool)
     survived = (st.length == env.n_control) & ~nan
     n_obs = np.where(nan, 0.0, st.obs_count).sum()  # a NaN episode's statistics are left out, as in training
@@ -85,7 +99,8 @@ def evaluate(task: str, path: str, episodes: int, seed: int, seconds: float | No
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--task", required=True, choices=policy.TASKS)
-    p.add_argument("--policy", default="hand-tuned", help="hand-tuned or PATH.npz")
+    p.add_argument("--policy", nargs="+", default=["hand-tuned"],
+                   help="hand-tuned or PATH.npz; several: the same episodes, one JSON line each, one compilation")
     p.add_argument("--episodes", type=int, default=32)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--seconds", type=float, default=None, help="episode length (default: the environment's, 7.5)")
@@ -96,7 +111,8 @@ def main() -> None:
         p.error("--episodes must be >= 1")
     if a.terrain_set != "paper" and a.task == "command":
         p.error("--terrain-set wide: the command task trains on flat ground only")
-    print(json.dumps(evaluate(a.task, a.policy, a.episodes, a.seed, a.seconds, a.terrain_set)))
+    for result in evaluate_many(a.task, a.policy, a.episodes, a.seed, a.seconds, a.terrain_set):
+        print(json.dumps(result), flush=True)
 
 
 if __name__ == "__main__":

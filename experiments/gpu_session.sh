@@ -113,20 +113,23 @@ case "$stage" in
       name=$(name_of "$spec")
       { echo "== $name"; tail -n 4 "$runs/$name.log"; } | tee -a "$OUT/card.txt"
     done
-    # Each task's hand-tuned start and every trained policy on the same ${EVAL_EPISODES:-256} unperturbed
-    # episodes of the training environment, all side by side, into one file (what comes back is few files)
+    # Each task's hand-tuned start and every trained policy of the task on the same ${EVAL_EPISODES:-256}
+    # unperturbed episodes of the training environment: one process (one compilation) per task, and one more
+    # per task with +wide runs on the wide set; into one file (what comes back is few files). Session 13's
+    # one process per policy (eight at once) compiled so slowly that none finished within 100 s.
     for task in $(for spec in $specs; do task_of "$spec"; done | sort -u); do
-      XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout "${EVAL_SECONDS:-120}" ${PYTHON:-python3} experiments/eval_env.py --task "$task" \
-        --policy hand-tuned --episodes "${EVAL_EPISODES:-256}" > "$runs/eval_${task}_hand-tuned.json" 2> /dev/null &
-    done
-    for spec in $specs; do
-      name=$(name_of "$spec")
-      XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout "${EVAL_SECONDS:-120}" ${PYTHON:-python3} experiments/eval_env.py --task "$(task_of "$spec")" \
-        --policy "$runs/$name/policy.npz" --episodes "${EVAL_EPISODES:-256}" > "$runs/eval_${name}.json" 2> /dev/null &
-      case "$spec" in *+wide*)  # a wide-set policy on its own training set too (the line above: the paper's)
-        XLA_PYTHON_CLIENT_MEM_FRACTION=0.12 timeout "${EVAL_SECONDS:-120}" ${PYTHON:-python3} experiments/eval_env.py --task "$(task_of "$spec")" \
-          --policy "$runs/$name/policy.npz" --episodes "${EVAL_EPISODES:-256}" --terrain-set wide > "$runs/eval_${name}_on_wide.json" 2> /dev/null & ;;
-      esac
+      pols="hand-tuned"; wide=""
+      for spec in $specs; do
+        [ "$(task_of "$spec")" = "$task" ] || continue
+        pols="$pols $runs/$(name_of "$spec")/policy.npz"
+        case "$spec" in *+wide*) wide="$wide $runs/$(name_of "$spec")/policy.npz" ;; esac
+      done
+      XLA_PYTHON_CLIENT_MEM_FRACTION=0.2 timeout "${EVAL_SECONDS:-150}" ${PYTHON:-python3} experiments/eval_env.py --task "$task" \
+        --policy $pols --episodes "${EVAL_EPISODES:-256}" > "$runs/eval_${task}.json" 2> /dev/null &
+      if [ -n "$wide" ]; then  # the wide-set policies (and the start) on their own training set too
+        XLA_PYTHON_CLIENT_MEM_FRACTION=0.2 timeout "${EVAL_SECONDS:-150}" ${PYTHON:-python3} experiments/eval_env.py --task "$task" \
+          --policy hand-tuned $wide --episodes "${EVAL_EPISODES:-256}" --terrain-set wide > "$runs/eval_${task}_on_wide.json" 2> /dev/null &
+      fi
     done
     wait
     cat "$runs"/eval_*.json | grep "^{" > "$OUT/eval.jsonl"  # the JSON lines, without import warnings
@@ -165,12 +168,19 @@ print("M identical" if np.array_equal(a, b) else f"M differs by up to {abs(a - b
     # then evaluate (MJX) the policies that exist; the folder is packed into $OUT every 30 s
     res=experiments/results/baselines
     mkdir -p "$res"
-    ( while true; do sleep 30; tar czf "$OUT/baselines.tar.gz" -C experiments/results baselines 2>/dev/null; done ) &
+    # with the trainers' own progress logs (runs/baselines/NAME/metrics.csv, copied into live/): session 13's
+    # brax-ARS call was cut short before experiments/baselines.py copied its log, and nothing of it came back
+    pack_baselines() {
+      mkdir -p "$res/live"
+      for d in runs/baselines/*/; do [ -f "$d/metrics.csv" ] && cp "$d/metrics.csv" "$res/live/$(basename "$d")_metrics.csv"; done
+      tar czf "$OUT/.baselines.tar.gz" -C experiments/results baselines 2>/dev/null && mv "$OUT/.baselines.tar.gz" "$OUT/baselines.tar.gz"
+    }
+    ( while true; do sleep 30; pack_baselines; done ) &
     packer=$!
     python3 experiments/baselines.py train --minutes "${MINUTES:-7.5}" --trainers "${TRAINERS:-ars,ppo}" 2>&1 | grep -v -i warp | tail -20
     [ "${EVALUATE:-1}" = 1 ] && python3 experiments/baselines.py evaluate --backend mjx 2>&1 | grep -v -i warp | tail -5
     kill $packer
-    tar czf "$OUT/baselines.tar.gz" -C experiments/results baselines
+    pack_baselines
     ;;
   throughput)
     # every figure one JSON line in $OUT/throughput.jsonl as soon as it is measured (a call cut short keeps them)

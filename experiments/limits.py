@@ -452,7 +452,8 @@ def _parse_bracket(text: str) -> tuple[str, tuple[float, float]]:
 def main(argv=None) -> int:
     p = common.parser(NAME, __doc__)
     p.add_argument("--policies", default=",".join(POLICY_NAMES),
-                   help="comma list of slope, stair, command (experiments/policies/) or hand-tuned-<task>")
+                   help="comma list of slope, stair, command (experiments/policies/), hand-tuned-<task> or PATH.npz "
+                        "(a candidate policy; choose its --kinds)")
     p.add_argument("--kinds", default=",".join(KINDS), help=f"comma list of {', '.join(KINDS)}")
     p.add_argument("--steps", type=int, default=None, help="bisection steps after the end check (default 6, quick 2)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per point (default 16, quick 2)")
@@ -488,8 +489,8 @@ def main(argv=None) -> int:
     policies = [s.strip() for s in args.policies.split(",") if s.strip()]
     known = POLICY_NAMES + tuple(n for n in evaluation.POLICIES if n != "stand")
     for pol in policies:
-        if pol not in known:
-            common.fail(f"unknown policy {pol!r} in --policies: expected one of {', '.join(known)}")
+        if pol not in known and not pol.endswith(".npz"):
+            common.fail(f"unknown policy {pol!r} in --policies: expected one of {', '.join(known)} or a PATH.npz")
     if not policies or len(set(policies)) != len(policies):
         common.fail(f"--policies {args.policies!r}: give each policy once, at least one")
     kinds = [s.strip() for s in args.kinds.split(",") if s.strip()]
