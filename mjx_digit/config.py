@@ -179,6 +179,14 @@ class ControlConfig:
     # 24 episodes of its training environment under lateral commands; with 0.3, 30 of 32).
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
     action_high: tuple = (0.40, 0.35, 0.25, 0.30, 0.06)
+    # Step-length feed-forward (policy.act): where set (the terrain tasks: their training v_x^d), the step
+    # length gets (v_x^d - this) / step_frequency on top of the policy's, so that the fixed step l0 = v_d / f
+    # of their action offset follows the command. Without it pi_slope and pi_stair, trained at 0.2 m/s
+    # only (their matrices barely feed e_vx to the step length: -0.05 m per m/s), stepped in place at a
+    # 0.1 m/s command (0.00-0.03 m/s, issue 15's velocity sweep); with it pi_slope walked 0.095 m/s (native,
+    # 8 x 20 s, flat). It is zero at the training speed: training is unchanged. None: off (pi_command learns
+    # its step length from v_x^d, with l0 = 0).
+    step_feedforward_speed: float | None = None
 
 
 # Per-task departures from ControlConfig. Stair policies (Section III-D): "we explicitly choose a higher
@@ -186,7 +194,9 @@ class ControlConfig:
 # (0.3/0.05, 0.4/0.085, 0.5/0.1 m): swing height 0.08 m at 2 Hz walked 3/3, 0/3, 0/3 (the swing foot's toe
 # stubs a riser of 8.5 cm or more and the robot topples over it); 0.14 m at 2.5 Hz walked 3/3, 2/3, 1/3;
 # higher swings at 2 Hz lose the flat gait (0.12 m: 0/3 even on 0.3/0.05).
-TASK_CONTROL = {"slope": {}, "command": {}, "stair": {"swing_height": 0.14, "step_frequency": 2.5}}
+TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
+TASK_CONTROL = {"slope": {"step_feedforward_speed": TERRAIN_SPEED}, "command": {},
+                "stair": {"swing_height": 0.14, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 
 def control_config(task: str) -> ControlConfig:
@@ -216,7 +226,7 @@ class EnvConfig:
 
     episode_seconds: float = 7.5  # the paper's 15 000 simulation steps at Digit's 2 kHz
     init_noise: float = 0.02  # rad, uniform noise on the actuated joints at reset
-    terrain_speed: float = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B)
+    terrain_speed: float = TERRAIN_SPEED  # m/s, the small positive v_x^d of terrain tasks (Section IV-B)
     # Command task (Section V-A): a new command every period, each change bounded, kept in range
     command_period: float = 3.0  # s
     command_dvx: float = 0.2  # m/s

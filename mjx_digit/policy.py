@@ -16,6 +16,8 @@ from mjx_digit.config import ControlConfig, by_identity
 OBS_NAMES = ("psi", "theta", "e_phi", "psi_dot", "theta_dot", "phi_dot", "gamma", "alpha", "e_vx", "e_vy", "e_vz", "v_x_d")
 ACTION_NAMES = ("step_length", "varphi", "x_shift", "y_shift", "z_shift")
 OBS_DIM, ACTION_DIM = len(OBS_NAMES), len(ACTION_NAMES)
+_V_X_D = OBS_NAMES.index("v_x_d")
+_STEP_LENGTH_UNIT = tuple(float(n == "step_length") for n in ACTION_NAMES)  # the feed-forward acts on the step only
 TASKS = ("slope", "stair", "command")
 
 # Sign of each observation under the left/right mirror (y -> -y): roll, yaw and lateral terms flip.
@@ -118,7 +120,11 @@ def _action_arrays(cfg: ControlConfig):
 
 
 def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
-    """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped."""
+    """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped; where
+    cfg.step_feedforward_speed is set, the step length also gets (v_x^d - it) / step_frequency (config.py)."""
     scale, low, high = _action_arrays(cfg)
     a = offset + xp.asarray(scale) * (M @ ((obs - mean) / std))
+    if cfg.step_feedforward_speed is not None:
+        ff = (obs[..., _V_X_D] - cfg.step_feedforward_speed) / cfg.step_frequency
+        a = a + ff[..., None] * xp.asarray(_STEP_LENGTH_UNIT)
     return xp.clip(a, xp.asarray(low), xp.asarray(high))

@@ -2,6 +2,7 @@
 loads, matches this model and controller, and walks its task natively in MuJoCo better than or as well as
 its hand-tuned start did where that start failed."""
 
+import dataclasses
 import pathlib
 
 import numpy as np
@@ -51,3 +52,25 @@ def test_committed_command_policy_tracks_speed():
                  "--episodes", "1", "--backend", "mujoco")
         assert s["success_rate"] == 1.0
         assert abs(s["speed_mps_mean"] - speed) < 0.1, (speed, s["speed_mps_mean"])
+
+
+def test_terrain_policy_step_length_follows_a_slower_command():
+    """The step-length feed-forward (config.ControlConfig.step_feedforward_speed): pi_slope, trained at
+    0.2 m/s only, walked in place at a 0.1 m/s command without it (0.00 m/s, 8 x 20 s native); with it
+    0.095 m/s. Here one 8 s episode at 0.1 m/s must cover a clear part of its 0.8 m."""
+    s = _run("--policy", str(POLICIES / "slope.npz"), "--speed", "0.1", "--seconds", "8", "--episodes", "1",
+             "--backend", "mujoco", "--terrain", "flat")
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 0.4, s
+
+
+def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_task():
+    rng = np.random.default_rng(0)
+    for task in policy.TASKS:
+        cfg = evaluation.control_config(task)
+        M, obs = 0.1 * rng.standard_normal((policy.ACTION_DIM, policy.OBS_DIM)), 0.05 * rng.standard_normal(policy.OBS_DIM)
+        mean, std, offset = np.zeros(policy.OBS_DIM), np.ones(policy.OBS_DIM), np.zeros(policy.ACTION_DIM)
+        off = dataclasses.replace(cfg, step_feedforward_speed=None)
+        at = lambda v, c=cfg: policy.act(M, np.concatenate([obs[:-1], [v]]), mean, std, offset, c, np)  # noqa: E731
+        np.testing.assert_allclose(at(0.2), at(0.2, off), atol=1e-12)  # the training speed: unchanged
+        want = (-0.1 / cfg.step_frequency) if task != "command" else 0.0  # the command task: off
+        np.testing.assert_allclose(at(0.1) - at(0.1, off), [want, 0, 0, 0, 0], atol=1e-12)
