@@ -6,7 +6,7 @@
 
 `train` runs every trainer of TRAINERS on the slope task, one after another on the one device, each through
 `python -m mjx_digit.train` with the same time cap (brax's ARS takes no time cap: it gets an env-step budget,
-BRAX_ARS_STEPS), into `runs/<out's name>/NAME/`, and copies each exported policy to `<out>/policies/NAME.npz`
+BRAX_ARS_STEPS scaled to --minutes), into `runs/<out's name>/NAME/`, and copies each exported policy to `<out>/policies/NAME.npz`
 and its metrics.csv to `<out>/NAME_metrics.csv`.
 From each run's metrics.csv: wall-clock and env steps to the first evaluation with >= 90 % survival on the
 slope training set (PPO, brax-ARS: brax's evaluation of the deterministic policy on the training
@@ -45,8 +45,15 @@ TRAINERS = {
     "brax-ars-batch": ("brax-ars", "full", "smoke"),
 }
 # brax-ARS's env-step budgets (it takes no time cap): guesses of what fits the other trainers' 7.5 minutes on
-# one GPU (brax's defaults roll out 120 episodes at a time, so each step is latency-bound), not measured yet
+# one GPU (brax's defaults roll out 120 episodes at a time, so each step is latency-bound), not measured yet,
+# scaled by --minutes / 7.5 (brax_ars_steps). Session 13 gave brax-ars-default the full 20 M in a 400 s call
+# (H200): it had not ended when the call did, and nothing of it came back.
 BRAX_ARS_STEPS = {"brax-ars-default": 20_000_000, "brax-ars-batch": 60_000_000}
+
+
+def brax_ars_steps(name: str, minutes: float) -> int:
+    """brax-ARS's env-step budget for a time cap of `minutes` (BRAX_ARS_STEPS is for 7.5)."""
+    return max(1, int(round(BRAX_ARS_STEPS[name] * minutes / 7.5)))
 SURVIVAL = 0.9
 FOLDER = "baselines"
 LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, joint space (brax)",
@@ -139,7 +146,7 @@ def train(args, out: pathlib.Path) -> dict:
         cmd = [sys.executable, "-m", "mjx_digit.train", "--algo", algo, "--task", "slope", "--preset", preset,
                "--run-dir", str(run_dir), "--seed", str(args.seed)]
         if algo == "brax-ars":
-            cmd += [] if args.quick else ["--timesteps", str(BRAX_ARS_STEPS[name])]
+            cmd += [] if args.quick else ["--timesteps", str(brax_ars_steps(name, args.minutes))]
         else:
             cmd += ["--max-minutes", str(args.minutes)] + ([] if args.quick or algo != "ars" else ["--iterations", "1000"])
         t0 = time.perf_counter()
@@ -147,7 +154,9 @@ def train(args, out: pathlib.Path) -> dict:
             rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
         wall = time.perf_counter() - t0
         entry = {"algo": algo, "preset": preset, "command": " ".join(cmd[1:]), "exit_code": rc, "launch_to_end_s": wall,
-                 "minutes": None if algo == "brax-ars" else args.minutes}  # its own cap: trainers may run in separate calls
+                 # its own cap (trainers may run in separate calls); brax-ARS: the minutes its step budget was scaled to
+                 "minutes": None if algo == "brax-ars" else args.minutes,
+                 **({"budget_minutes": args.minutes} if algo == "brax-ars" else {})}
         src = run_dir / "policy.npz"
         if rc == 0 and src.exists():
             shutil.copy(src, pols / f"{name}.npz")

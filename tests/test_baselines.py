@@ -280,6 +280,13 @@ def test_parameters_counts_what_each_trainer_learns(tmp_path):
     assert exp.parameters(_write_mlp(tmp_path / "p.npz")) == 49 * 64 + 64 + 64 * 64 + 64 + 64 * 24 + 24
 
 
+def test_brax_ars_budget_follows_the_time_cap():
+    exp = _experiment()
+    assert exp.brax_ars_steps("brax-ars-default", 7.5) == exp.BRAX_ARS_STEPS["brax-ars-default"]
+    assert exp.brax_ars_steps("brax-ars-default", 3.0) == 8_000_000  # a shorter call, a smaller budget
+    assert exp.brax_ars_steps("brax-ars-batch", 15.0) == 2 * exp.BRAX_ARS_STEPS["brax-ars-batch"]
+
+
 def test_baselines_report_and_bad_trainer(tmp_path):
     exp = _experiment()
     d = tmp_path / "baselines"
