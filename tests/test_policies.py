@@ -71,6 +71,7 @@ def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_
         mean, std, offset = np.zeros(policy.OBS_DIM), np.ones(policy.OBS_DIM), np.zeros(policy.ACTION_DIM)
         off = dataclasses.replace(cfg, step_feedforward_speed=None)
         at = lambda v, c=cfg: policy.act(M, np.concatenate([obs[:-1], [v]]), mean, std, offset, c, np)  # noqa: E731
-        np.testing.assert_allclose(at(0.2), at(0.2, off), atol=1e-12)  # the training speed: unchanged
+        v0 = np.float32(0.2)  # commands are float32 (evaluation.command_of, MJX)
+        np.testing.assert_array_equal(at(v0), at(v0, off))  # the training speed: unchanged, to the bit
         want = (-0.1 / cfg.step_frequency) if task != "command" else 0.0  # the command task: off
-        np.testing.assert_allclose(at(0.1) - at(0.1, off), [want, 0, 0, 0, 0], atol=1e-12)
+        np.testing.assert_allclose(at(0.1) - at(0.1, off), [want, 0, 0, 0, 0], atol=1e-8)
