@@ -50,6 +50,11 @@ class DigitEnv(base.Env):
             raise ValueError(f"the {task} task's terrains need the box ground, not a plane")
         self._mx = put_mjx(self.env.mj_model())
         self.offset = policy.action_offset(task, self.env.ctrl, cfg.terrain_speed)
+        # policy.act maps the raw action with M = identity, so its observation argument is the action: the
+        # terrain tasks' step feed-forward (on v_x^d of the observation) must be off here. It is zero at their
+        # training speed, the only one training commands, so the policy trained is the same; evaluating the
+        # export (our controller) applies it as for every linear policy.
+        self._act_ctrl = dataclasses.replace(self.env.ctrl, step_feedforward_speed=None)
 
     @property
     def episode_length(self) -> int:
@@ -71,7 +76,7 @@ class DigitEnv(base.Env):
         if self.env.controller == "joint":
             return jnp.clip(raw, -1.0, 1.0)
         eye = jnp.eye(policy.ACTION_DIM)
-        return policy.act(eye, raw, 0.0, 1.0, jnp.asarray(self.offset), self.env.ctrl, jnp)
+        return policy.act(eye, raw, 0.0, 1.0, jnp.asarray(self.offset), self._act_ctrl, jnp)
 
     def reset(self, rng: jax.Array) -> base.State:
         k_ter, k_ep = jax.random.split(rng)

@@ -125,6 +125,8 @@ def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
     scale, low, high = _action_arrays(cfg)
     a = offset + xp.asarray(scale) * (M @ ((obs - mean) / std))
     if cfg.step_feedforward_speed is not None:
+        if obs.shape[-1] != OBS_DIM:
+            raise ValueError(f"the step feed-forward reads v_x^d from a ({OBS_DIM},) observation, got shape {obs.shape}")
         # the reference in float32, as commands are (evaluation.command_of, MJX): exactly zero at the training
         # speed in both simulators, so that every 0.2 m/s result is the same to the last bit
         ff = (obs[..., _V_X_D] - np.float32(cfg.step_feedforward_speed)) / cfg.step_frequency
