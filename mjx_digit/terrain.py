@@ -332,7 +332,7 @@ def training_distribution(task: str, terrain_set: str = "paper") -> str:
 
 def from_spec(spec: str, key: jax.Array, n: int, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
     """A batch of n terrains for a spec: n copies of `parse_spec(spec)`, or n draws from the training
-    distribution for `train:slope|stair|command`. Raises ValueError for a malformed spec."""
+    distribution for `train:slope|stair|command|slope-wide|stair-wide`. Raises ValueError for a malformed spec."""
     name, _, body = spec.strip().partition(":")
     if name.strip() == "train":
         return sample(key, body.strip(), n, cfg)
