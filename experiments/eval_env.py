@@ -109,8 +109,10 @@ def main() -> None:
     a = p.parse_args()
     if a.episodes < 1:
         p.error("--episodes must be >= 1")
-    if a.terrain_set != "paper" and a.task == "command":
-        p.error("--terrain-set wide: the command task trains on flat ground only")
+    try:
+        terrain.training_distribution(a.task, a.terrain_set)  # the command task has no wide set
+    except ValueError as error:
+        p.error(f"--terrain-set {a.terrain_set}: {error}")
     for result in evaluate_many(a.task, a.policy, a.episodes, a.seed, a.seconds, a.terrain_set):
         print(json.dumps(result), flush=True)
 
