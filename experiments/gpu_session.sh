@@ -18,6 +18,10 @@
 #   bash experiments/gpu_session.sh section5 limits   # limits (BACKEND=mjx|mujoco|both, STEPS)
 #   bash experiments/gpu_session.sh time-to-policy   # issue 14: launch -> usable pi_slope, cache cold/warm
 #                                                # (TASK, DIRECTIONS, EPISODES, MINUTES)
+#   bash experiments/gpu_session.sh batch-choice # issue 14: pi_slope trained MINUTES (default 2) at 64 x 8 (with the
+#                                                # time to policy, cache cold/warm) and at each of BATCHES
+#                                                # (default "256:8 1024:8"); every export comes back with its
+#                                                # time since launch (snaps_DxE.tar.gz) for experiments/batch_choice.py
 #   bash experiments/gpu_session.sh baselines    # issue 17: TRAINERS (default ars,ppo), MINUTES each, then the
 #                                                # MJX slope sweep and CoT of the policies (EVALUATE=0: skip)
 #   bash experiments/gpu_session.sh throughput   # issue 14: native 16-process, ARS iterations (box ground
@@ -161,6 +165,18 @@ print("M identical" if np.array_equal(a, b) else f"M differs by up to {abs(a - b
     # launch -> exported policy with >= 90 % unperturbed survival, compile cache cold then warm (issue 14)
     python3 experiments/time_to_policy.py --task "${TASK:-slope}" --directions "${DIRECTIONS:-64}" --episodes "${EPISODES:-8}" \
       --max-minutes "${MINUTES:-3}" --out "$OUT/time_to_policy.json" 2>&1 | grep -v -i warp | tail -5
+    ;;
+  batch-choice)
+    # issue 14: which ARS batch reaches a better pi_slope sooner from launch; the harder bar than the time to
+    # policy's (20 s episodes, native) is measured afterwards on a CPU from the returned exports
+    python3 experiments/time_to_policy.py --task slope --directions 64 --episodes 8 --max-minutes "${MINUTES:-2}" \
+      --snapshots "$OUT/snaps_64x8.tar.gz" --out "$OUT/time_to_policy.json" 2>&1 | grep -v -i warp | tail -3
+    for b in ${BATCHES:-256:8 1024:8}; do
+      d=${b%:*}; e=${b#*:}
+      python3 experiments/time_to_policy.py --task slope --directions "$d" --episodes "$e" --max-minutes "${MINUTES:-2}" \
+        --no-eval --snapshots "$OUT/snaps_${d}x${e}.tar.gz" --out "$OUT/ttp_${d}x${e}.json" 2>&1 | grep -v -i warp | tail -3
+      date -u | tee -a "$OUT/card.txt"
+    done
     ;;
   baselines)
     # issue 17: the four trainers one after another (MINUTES each, default 7.5: about 31 min in all, so

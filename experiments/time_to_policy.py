@@ -100,6 +100,11 @@ def main(argv=None) -> int:
     p.add_argument("--eval-episodes", type=int, default=256)
     p.add_argument("--eval-seconds", type=float, default=7.5)
     p.add_argument("--no-warm", action="store_true", help="skip the second launch")
+    p.add_argument("--no-eval", action="store_true",
+                   help="only train and keep the exports (with --snapshots): no MJX evaluation, no warm launch")
+    p.add_argument("--snapshots", type=pathlib.Path, default=None,
+                   help="write every export of the cold launch with its time since launch into this .tar.gz "
+                        "(snapshots.json inside), for a later evaluation elsewhere (experiments/batch_choice.py)")
     p.add_argument("--out", type=pathlib.Path, default=None)
     args = p.parse_args(argv)
     work = pathlib.Path(tempfile.mkdtemp(prefix="ttp-"))
@@ -108,6 +113,11 @@ def main(argv=None) -> int:
               "target": args.target, "eval_episodes": args.eval_episodes, "eval_seconds": args.eval_seconds}
     cold, total = launch(args, work / "cold", cache, work / "snaps_cold")
     result["cold_total_s"] = round(total, 1)
+    result["cold_export_times"] = [[round(e, 1), it] for e, it, _ in cold]
+    if args.snapshots:
+        write_snapshots(args.snapshots, cold, work / "snaps_cold" / "train.log")
+    if args.no_eval:
+        return finish(result, args.out)
     first = None
     evaluated = []
     for elapsed, iteration, path in cold:
@@ -122,7 +132,10 @@ def main(argv=None) -> int:
     result["start_survival"] = survival(f"hand-tuned-{args.task}", args)
     result["time_to_policy_cold_s"] = None if first is None else round(first[0], 1)
     if first is not None and not args.no_warm:
-        warm, total = launch(args, work / "warm", cache, work / "snaps_warm")
+        # the same configuration, stopped at the iteration to compare (--iterations does not enter the
+        # compiled graph, so the cache still serves it)
+        warm_args = argparse.Namespace(**{**vars(args), "iterations": max(1, first[1])})
+        warm, total = launch(warm_args, work / "warm", cache, work / "snaps_warm")
         result["warm_total_s"] = round(total, 1)
         same = [w for w in warm if w[1] == first[1]]
         if same:
@@ -132,13 +145,37 @@ def main(argv=None) -> int:
             result["warm_max_abs_diff_M"] = float(np.max(np.abs(a["M"] - b["M"])))
             result["warm_max_abs_M"] = float(np.max(np.abs(a["M"])))
             result["time_to_policy_warm_s"] = round(same[0][0], 1)
+    return finish(result, args.out)
+
+
+def finish(result: dict, out: pathlib.Path | None) -> int:
     text = json.dumps(result)
     print(text)
-    if args.out:
-        tmp = args.out.with_suffix(".tmp")
+    if out:
+        tmp = out.with_suffix(".tmp")
         tmp.write_text(text + "\n")
-        os.replace(tmp, args.out)
+        os.replace(tmp, out)
     return 0
+
+
+def write_snapshots(path: pathlib.Path, exports: list, log: pathlib.Path) -> None:
+    """Every export as snap_NNNN.npz with snapshots.json ([{file, s, iteration}]) and the trainer's log in
+    one .tar.gz, replaced atomically."""
+    import io
+    import tarfile
+
+    index = [{"file": pathlib.Path(p).name, "s": round(e, 2), "iteration": it} for e, it, p in exports]
+    tmp = path.with_name(path.name + ".tmp")
+    with tarfile.open(tmp, "w:gz") as tar:
+        for _, _, p in exports:
+            tar.add(p, arcname=pathlib.Path(p).name)
+        if log.exists():
+            tar.add(log, arcname="train.log")
+        data = json.dumps(index).encode()
+        info = tarfile.TarInfo("snapshots.json")
+        info.size = len(data)
+        tar.addfile(info, io.BytesIO(data))
+    os.replace(tmp, path)
 
 
 if __name__ == "__main__":
