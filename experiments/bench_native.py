@@ -45,7 +45,7 @@ def _worker(args):
     simulated = 0.0
     for ne in setups:
         acc, _ = rollout.native_episode(ne.m, ne.env, ne.walker, ne.qpos0, ne.terrain, ne.command, ne.command_rate, ne.pushes,
-                                        stop_on_fall=False, dyn=ne.dyn)
+                                        stop_on_fall=False, dyn=ne.dyn, command_goal=ne.command_goal)
         simulated += ne.env.n_control * ne.env.ctrl.control_dt
     return {"rank": rank, "simulated_s": simulated, "wall_s": time.perf_counter() - t0, "setup_s": setup_s,
             "t_end": time.time()}

@@ -11,6 +11,7 @@ the kind's bracket [easy end, hard end] finds the hardest value at which at leas
 | stair_up   | `stairs:0.4,X` (0.4 m treads)              | [0, 0.25] m    |
 | stair_down | `stairs:0.4,X`                             | [0, -0.25] m   |
 | forward    | flat, v_x^d = X                            | [0.2, 1.0] m/s |
+| forward_ramp | flat, v_x^d ramped from 0 to X at 0.2 m/s per 3 s, then held | [0.2, 1.0] m/s |
 | backward   | flat, v_x^d = X                            | [0, -1.0] m/s  |
 | sideways   | flat, v_x^d = 0, v_y^d = X                 | [0, 0.5] m/s   |
 | turn       | flat, v_x^d = 0, heading turning at X      | [0, 60] deg/s  |
@@ -27,6 +28,11 @@ Success of one episode, per kind:
   velocity rather than the mean error |v - v^d|: the error's mean also holds the stride's sideways sway
   (about 0.1-0.15 m/s of it at any command, measured natively over 5 s), the mean velocity only what was
   reached; the first second from rest costs about 5 % of a 20 s mean;
+- forward_ramp: as forward, with the command ramped from 0 (`RAMP_ACCEL`, the largest change of the
+  paper's training commands, 0.2 m/s per 3 s period: a command step from rest to X is outside what
+  pi_command was trained on, the ramp inside), and the mean velocity taken over the live steps after the
+  ramp reached X (metrics' "settled" steps): at X = 0.5 m/s the ramp takes 7.5 s of the 20, the last
+  12.5 s are judged; at X = 1.0, 15 s and 5 s;
 - turn: never fell AND the mean heading error |phi^d - phi| over the live steps is at most 10 deg
   (the commanded heading turns at X deg/s from the start, v_x^d = v_y^d = 0).
 
@@ -75,6 +81,7 @@ STAIR_TREAD = 0.4  # m
 MIN_PROGRESS_FRAC = 0.25  # terrain kinds: distance >= this share of v_x^d T
 TRACK_ABS = 0.05  # m/s  speed kinds: |mean v - v^d| <= TRACK_ABS + TRACK_REL |v^d| (the commanded component)
 TRACK_REL = 0.25
+RAMP_ACCEL = 0.2 / 3.0  # m/s^2, forward_ramp: the paper's largest training command change (0.2 m/s) per 3 s period
 HEADING_TOL_DEG = 10.0  # turn: mean heading error <= this
 
 
@@ -93,6 +100,8 @@ class Kind:
 _TERRAIN_OK = (f"never fell and walked >= {MIN_PROGRESS_FRAC:g} x v_x^d x T along the heading "
                f"(1.0 m for 20 s at 0.2 m/s)")
 _SPEED_OK = f"never fell and |mean v - v^d| <= {TRACK_ABS:g} m/s + {TRACK_REL:g} |v^d| (commanded component)"
+_RAMP_OK = (f"v_x^d ramped from 0 at {RAMP_ACCEL:.4g} m/s^2 to X, then held; never fell and |mean v_x - X| <= "
+            f"{TRACK_ABS:g} m/s + {TRACK_REL:g} |X| over the held part")
 _TURN_OK = f"never fell and mean |phi^d - phi| <= {HEADING_TOL_DEG:g} deg"
 
 KINDS = {k.name: k for k in (
@@ -103,6 +112,7 @@ KINDS = {k.name: k for k in (
     # forward starts at the terrain policies' training target 0.2 m/s: they were never trained to stand
     # (their step length has a fixed 0.1 m part), so v_x^d = 0 is not the easy end of their forward range
     Kind("forward", "forward v_x^d", "m/s", (0.2, 1.0), "flat", _SPEED_OK, 0.5, "command"),
+    Kind("forward_ramp", "forward v_x^d, ramped", "m/s", (0.2, 1.0), "flat", _RAMP_OK, 0.5, "command"),
     Kind("backward", "backward v_x^d", "m/s", (0.0, -1.0), "flat", _SPEED_OK),
     Kind("sideways", "sideways v_y^d", "m/s", (0.0, 0.5), "flat", _SPEED_OK),
     Kind("turn", "turn in place (yaw rate)", "deg/s", (0.0, 60.0), "flat", _TURN_OK),
@@ -180,6 +190,8 @@ def scenario(kind: str, x: float):
         return evaluation.Scenario(terrain=f"stairs:{STAIR_TREAD:g},{x:.10g}")
     if kind in ("forward", "backward"):
         return evaluation.Scenario(speed=x)
+    if kind == "forward_ramp":
+        return evaluation.Scenario(speed=x, accel_mps2=RAMP_ACCEL)
     if kind == "sideways":
         return evaluation.Scenario(speed=0.0, lateral=x)
     if kind == "turn":
@@ -199,9 +211,10 @@ def episode_success(kind: str, x: float, ep: dict, default_speed: float, seconds
     if kind == "turn":
         metric, v = "heading_err_deg_mean", np.asarray(ep["heading_err_deg_mean"])
         return alive & (v <= HEADING_TOL_DEG), metric, v
-    metric = "vy_mean_mps" if kind == "sideways" else "vx_mean_mps"
+    metric = {"sideways": "vy_mean_mps", "forward_ramp": "vx_settled_mps"}.get(kind, "vx_mean_mps")
     v = np.asarray(ep[metric])
-    return alive & (np.abs(v - x) <= TRACK_ABS + TRACK_REL * abs(x)), metric, v
+    with np.errstate(invalid="ignore"):  # NaN (a ramp not ended within the episode) fails
+        return alive & (np.abs(v - x) <= TRACK_ABS + TRACK_REL * abs(x)), metric, v
 
 
 def make_evaluate(policy_file: str, backend: str, episodes: int, seconds: float, seed: int, workers: int,

@@ -60,6 +60,7 @@ class EnvState(NamedTuple):
     pose: state.Measurement  # the measurement its pose came from, ControlConfig.pose_lag earlier
     dyn: randomize.Dynamics  # this episode's dynamics (nominal unless randomised; the model part is applied by episode)
     jc_prev: gait.JointCommand  # the last step's joint command (what a delayed command still applies)
+    command_goal: object  # (3,) where each component's command_rate stops (evaluation: a ramp to a speed); NaN: never
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,12 +144,22 @@ def _initial_command(env: Env, key):
     return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=min(hi, lo + env.env.command_dvx)), 0.0, 0.0])
 
 
-def _next_command(env: Env, command, t, key, rate=0.0):
+def ramp_command(command, rate, goal, dt, xp=jnp):
+    """The command after one control step of its constant rate, each component stopping at its goal where
+    that is finite (NaN: no goal), xp-generic (env.step and rollout.native_episode)."""
+    new = command + rate * dt
+    capped = xp.where(rate >= 0, xp.minimum(new, goal), xp.maximum(new, goal))
+    return xp.where(xp.isnan(goal), new, capped)
+
+
+def _next_command(env: Env, command, t, key, rate=0.0, goal=None):
     """Command task in training: every command_period a new (v_x^d, v_y^d, phi^d), each change bounded
     (Section V-A). Otherwise the command moves at its constant rate (zero in training; evaluation turns
-    the heading this way)."""
+    the heading this way, and ramps a speed to its goal)."""
     if env.task != "command" or not env.env.random_commands:
-        return command + rate * env.ctrl.control_dt
+        if goal is None:
+            return command + rate * env.ctrl.control_dt
+        return ramp_command(command, rate, goal, env.ctrl.control_dt)
     period = int(round(env.env.command_period / env.ctrl.control_dt))
     bound = jnp.array([env.env.command_dvx, env.env.command_dvy, math.radians(env.env.command_dyaw_deg)])
     new = command + jax.random.uniform(key, (3,), minval=-1.0, maxval=1.0) * bound
@@ -192,10 +203,12 @@ def nominal_dynamics(mx) -> randomize.Dynamics:
     return randomize.nominal(mx.nbody, mx.nv, mx.pair_friction[0, 0], mx.pair_solref[0, 0])
 
 
-def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None, dyn=None) -> EnvState:
+def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None, dyn=None,
+          command_goal=None) -> EnvState:
     """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry).
     command: the initial (v_x^d, v_y^d, phi^d), None draws the task's (training); command_rate: its
-    constant rate of change where commands are not drawn (default 0); pushes: (K, 4) (disturbance.py);
+    constant rate of change where commands are not drawn (default 0); command_goal: (3,) where each
+    component's rate stops (NaN or None: never; ramp_command); pushes: (K, 4) (disturbance.py);
     dyn: randomize.Dynamics (None: nominal), whose model part `mx` must carry already (episode applies it)."""
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
@@ -206,6 +219,7 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     robot = state.from_measurement(meas, jnp)
     command = _initial_command(env, k_cmd) if command is None else jnp.asarray(command, jnp.float32)
     rate = jnp.zeros(3) if command_rate is None else jnp.asarray(command_rate, jnp.float32)
+    goal = jnp.full(3, jnp.nan) if command_goal is None else jnp.asarray(command_goal, jnp.float32)
     pushes = jnp.zeros((0, 4)) if pushes is None else jnp.asarray(pushes, jnp.float32)
     gs, obs = gait.observe(gait.init_gait(robot, jnp), robot, command, env.ctrl, jnp)
     false = jnp.asarray(False)
@@ -214,7 +228,7 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     if env.controller == "joint":
         obs = _joint_obs(env, robot, command, 0, hold)
     return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false,
-                    false, rate, pushes, jnp.zeros(2), meas, meas, dyn, hold)
+                    false, rate, pushes, jnp.zeros(2), meas, meas, dyn, hold, goal)
 
 
 def _q_nominal():
@@ -272,7 +286,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     meas = state.measurement_from_mjx(ix, d)
     robot = state.from_measurement(meas, jnp, pose)
     key, k_cmd = jax.random.split(s.key)
-    command = _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate)
+    command = _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate, s.command_goal)
     gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
     if env.controller == "joint":
         obs = _joint_obs(env, robot, command, s.t + 1, jc)
@@ -289,7 +303,8 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     )
     work = jnp.where(nan, 0.0, jnp.stack([work_abs, work_pos]))
     return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive),
-                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work, meas, pose, s.dyn, jc)
+                    s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work, meas, pose, s.dyn, jc,
+                    s.command_goal)
 
 
 class StepLog(NamedTuple):
@@ -324,7 +339,7 @@ class EpisodeStats(NamedTuple):
 
 
 def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_rate=None, pushes=None, log: bool = False,
-            dyn=None):
+            dyn=None, command_goal=None):
     """One episode of the linear policy pi(s) = M s (normalised), or of the joint controller's MLP (`act`),
     pure and scan-compiled: the one MJX episode loop, for training (make_rollout_fn, brax_env's trainers
     step the same env.step) and evaluation (evaluation.py). Returns EpisodeStats,
@@ -352,7 +367,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
             acc[3], counts, s2.fell, rpy=s2.robot.rpy, heading_err=gait.heading_error(s2.command, s2.robot.rpy[2], jnp),
             height_err=height - env.nominal_height, along=along,
             vel=s2.gait.vel[0:2], vel_err=jnp.linalg.norm(s2.command[0:2] - s2.gait.vel[0:2]), work_abs=s2.work[0], work_pos=s2.work[1],
-            cfg=env.eval_cfg, xp=jnp)
+            cfg=env.eval_cfg, xp=jnp, settled=jnp.all(s2.command[0:2] == s.command[0:2]))
         acc = (acc[0] + w * obs, acc[1] + w * obs**2, acc[2] + w, m)
         out = s2.reward
         if log:
@@ -364,7 +379,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
                                 force=force, live=counts, nan=s2.nan))
         return (s2, acc), out
 
-    s0 = reset(env, mx, key, ter, command, command_rate, pushes, dyn)
+    s0 = reset(env, mx, key, ter, command, command_rate, pushes, dyn, command_goal)
     zeros, zero = jnp.zeros(env.obs_dim), jnp.asarray(0.0)
     (s, acc), out = jax.lax.scan(body, (s0, (zeros, zeros, zero, metrics.init(jnp))), None, length=env.n_control)
     rewards, logs = out if log else (out, None)

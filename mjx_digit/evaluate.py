@@ -54,6 +54,9 @@ def add_episode_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lateral", type=_finite, default=0.0, help="commanded lateral speed v_y^d (m/s)")
     p.add_argument("--heading-deg", type=_finite, default=0.0, help="commanded heading phi^d (deg)")
     p.add_argument("--yaw-rate-deg", type=_finite, default=0.0, help="the commanded heading turns at this rate (deg/s)")
+    p.add_argument("--accel", type=_non_negative, default=0.0, metavar="M_PER_S2",
+                   help="ramp: v_x^d and v_y^d start at 0 and move to --speed / --lateral at this rate, then hold "
+                        "(default 0: commanded from the first step)")
     p.add_argument("--ground", choices=GROUNDS, default=None,
                    help="what the terrain is made of (default: the ground the policy was trained on where it "
                         "carries the terrain, else the heightfield; flat ground: the plane)")
@@ -96,6 +99,13 @@ def _finite(s: str) -> float:
     return v
 
 
+def _non_negative(s: str) -> float:
+    v = _finite(s)
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {s}")
+    return v
+
+
 def _positive(s: str) -> float:
     v = float(s)
     if not v > 0:
@@ -121,7 +131,8 @@ def _dynamics(s: str) -> str:
 def scenario(args) -> evaluation.Scenario:
     """The one scenario the command line describes."""
     return evaluation.Scenario(terrain=args.terrain, speed=args.speed, lateral=args.lateral, heading_deg=args.heading_deg,
-                               yaw_rate_deg_s=args.yaw_rate_deg, pushes=tuple(args.push), dynamics=args.dynamics)
+                               yaw_rate_deg_s=args.yaw_rate_deg, pushes=tuple(args.push), dynamics=args.dynamics,
+                               accel_mps2=getattr(args, "accel", 0.0))
 
 
 def run_episodes(args, log: bool = False) -> evaluation.Result:
@@ -141,7 +152,7 @@ def main(argv=None) -> int:
         parser.error(str(error))
     out = {"policy": args.policy, "terrain": args.terrain, "backend": args.backend, "episodes": args.episodes,
            "seconds": args.seconds, "seed": args.seed, "speed": args.speed, "lateral": args.lateral,
-           "heading_deg": args.heading_deg, "yaw_rate_deg": args.yaw_rate_deg, "push": args.push,
+           "heading_deg": args.heading_deg, "yaw_rate_deg": args.yaw_rate_deg, "accel": args.accel, "push": args.push,
            "dynamics": args.dynamics,
            "ground": result.ground, "wall_s": round(time.time() - t0, 2), "summary": result.summaries[0]}
     if args.json:

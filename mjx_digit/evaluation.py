@@ -43,6 +43,10 @@ class Scenario:
     lateral: float = 0.0  # v_y^d (m/s)
     heading_deg: float = 0.0  # initial phi^d
     yaw_rate_deg_s: float = 0.0  # phi^d turns at this rate (turning in place: speed 0)
+    # > 0: v_x^d and v_y^d start at 0 and move to `speed` and `lateral` at this rate (m/s^2), then hold (a
+    # ramp, as an operator's joystick or the paper's training commands, which change by at most 0.2 m/s per
+    # 3 s); 0: the command holds from the first step
+    accel_mps2: float = 0.0
     pushes: tuple = ()  # push specs N,SECONDS,DIRECTION_DEG[,AT_S] (disturbance.py)
     dynamics: str = ""  # a fixed shift of the dynamics, KEY=VALUE,... (randomize.parse_spec); "": the model's
 
@@ -52,9 +56,11 @@ class Scenario:
         terrain.from_spec(self.terrain, jax.random.PRNGKey(0), 1)
         disturbance.parse_pushes(self.pushes)
         randomize.parse_spec(self.dynamics)
-        for name in ("lateral", "heading_deg", "yaw_rate_deg_s") + (("speed",) if self.speed is not None else ()):
+        for name in ("lateral", "heading_deg", "yaw_rate_deg_s", "accel_mps2") + (("speed",) if self.speed is not None else ()):
             if not math.isfinite(getattr(self, name)):
                 raise EvaluationError(f"scenario {name} = {getattr(self, name)} is not finite")
+        if self.accel_mps2 < 0:
+            raise EvaluationError(f"scenario accel_mps2 = {self.accel_mps2} must be >= 0 (0: no ramp)")
         return self
 
 
@@ -124,11 +130,18 @@ def default_speed(task: str) -> float:
     return COMMAND_SPEED if task == "command" else EnvConfig().terrain_speed
 
 
-def command_of(sc: Scenario, task: str) -> tuple[np.ndarray, np.ndarray]:
-    """(initial command (v_x^d, v_y^d, phi^d), its rate of change) of a scenario."""
+def command_of(sc: Scenario, task: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(initial command (v_x^d, v_y^d, phi^d), its rate of change, where each rate stops (NaN: never)) of a
+    scenario; with accel_mps2 the speeds ramp from 0 to (speed, lateral)."""
     v = default_speed(task) if sc.speed is None else sc.speed
-    return (np.array([v, sc.lateral, math.radians(sc.heading_deg)], np.float32),
-            np.array([0.0, 0.0, math.radians(sc.yaw_rate_deg_s)], np.float32))
+    target = np.array([v, sc.lateral], np.float32)
+    if sc.accel_mps2 > 0:
+        start, speed_rate, goal = np.zeros(2, np.float32), np.sign(target) * sc.accel_mps2, target
+    else:
+        start, speed_rate, goal = target, np.zeros(2, np.float32), np.full(2, np.nan, np.float32)
+    phi = math.radians(sc.heading_deg)
+    return (np.array([*start, phi], np.float32), np.array([*speed_rate, math.radians(sc.yaw_rate_deg_s)], np.float32),
+            np.array([*goal, np.nan], np.float32))
 
 
 def eval_env(pol: Policy, seconds: float, ground: str, noise: float = 0.02, fall_height: float | None = None,
@@ -187,7 +200,7 @@ def _with_terrain(m, gnd: str, ter: terrain.Terrain, tcfg: TerrainConfig):
 
 
 def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: TerrainConfig):
-    """Per member (S * E, scenario-major): keys, terrains, commands, rates, pushes (padded)."""
+    """Per member (S * E, scenario-major): keys, terrains, commands, rates, goals, pushes (padded)."""
     S, E = len(scenarios), episodes
     base = jax.random.PRNGKey(seed)
     keys = jnp.stack([jax.random.fold_in(base, e) for e in range(E)])
@@ -195,11 +208,10 @@ def _member_inputs(pol: Policy, scenarios, episodes: int, seed: int, tcfg: Terra
     ters = [jax.device_get(terrain.from_spec(sc.terrain, jax.random.fold_in(base, 10_000 + s), E, tcfg)) for s, sc in enumerate(scenarios)]
     ters = terrain.Terrain(np.concatenate([t.family for t in ters]), np.concatenate([t.params for t in ters]))
     cmds = [command_of(sc, pol.task) for sc in scenarios]
-    command = np.repeat(np.stack([c for c, _ in cmds]), E, axis=0)
-    rate = np.repeat(np.stack([r for _, r in cmds]), E, axis=0)
+    command, rate, goal = (np.repeat(np.stack([c[i] for c in cmds]), E, axis=0) for i in range(3))
     k = max(1, max(len(sc.pushes) for sc in scenarios))  # at least one (no-push) row: one compile with or without
     pushes = np.repeat(np.stack([disturbance.pad(disturbance.parse_pushes(sc.pushes), k) for sc in scenarios]), E, axis=0)
-    return keys, ters, command, rate, pushes
+    return keys, ters, command, rate, goal, pushes
 
 
 def _member_dynamics(scenarios, episodes: int, m, timestep: float):
@@ -218,14 +230,15 @@ def _pick(dyn, i: int):
 
 def _native_job(job):
     """One native episode (top level so that a process pool can run it)."""
-    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, pushes, log, dyn = job
+    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, goal, pushes, log, dyn = job
     pol = load_policy(name)
     env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
     m = _with_terrain(_native_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
     if dyn is not None:
         m = randomize.apply_native(m, dyn)
-    acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log, dyn=dyn)
+    acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log, dyn=dyn,
+                                       command_goal=goal)
     if logs is not None:
         logs = envlib.StepLog(*(np.stack(x) for x in zip(*logs)))
     return np.asarray(acc, np.float64), logs
@@ -243,6 +256,7 @@ class NativeEpisode(NamedTuple):
     command_rate: np.ndarray
     pushes: np.ndarray
     dyn: object = None  # randomize.Dynamics of the scenario's dynamics spec (None: the model's); m carries it
+    command_goal: np.ndarray | None = None  # where each command_rate stops (NaN: never)
 
 
 def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, noise: float = 0.02,
@@ -251,7 +265,7 @@ def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, 
     model is a fresh MjModel of its own."""
     sc.check()
     pol = load_policy(policy_name)
-    keys, ters, command, rate, pushes = _member_inputs(pol, [sc], e + 1, seed, TerrainConfig())
+    keys, ters, command, rate, goal, pushes = _member_inputs(pol, [sc], e + 1, seed, TerrainConfig())
     gnd = _ground(pol, terrain.Terrain(ters.family[e:e + 1], ters.params[e:e + 1]), ground_name)
     env = eval_env(pol, seconds, gnd, noise, fall_height)
     ter = terrain.Terrain(np.int32(ters.family[e]), np.asarray(ters.params[e], np.float32))
@@ -259,7 +273,8 @@ def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, 
     dyn = _pick(_member_dynamics([sc], 1, m, env.timestep), 0)
     if dyn is not None:
         m = randomize.apply_native(m, dyn)
-    return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e], dyn)
+    return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e], dyn,
+                         goal[e])
 
 
 _MODELS: dict = {}
@@ -304,18 +319,18 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
                               "observations, not on the joint-space policy's")
     t0 = time.perf_counter()
     tcfg = TerrainConfig()
-    keys, ters, command, rate, pushes = _member_inputs(pol, scenarios, episodes, seed, tcfg)
+    keys, ters, command, rate, goal, pushes = _member_inputs(pol, scenarios, episodes, seed, tcfg)
     gnd = _ground(pol, ters, ground_name)
     env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     n = len(command)
     m = _native_model(gnd, tcfg)
     dyn = _member_dynamics(scenarios, episodes, m, env.timestep)
     if backend == "mjx":
-        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, pushes, log, max_batch, min_batch, dyn)
+        accs, logs = _run_mjx(env, pol, keys, ters, command, rate, goal, pushes, log, max_batch, min_batch, dyn)
     else:
         qpos0 = _start_qpos(env, keys)
         jobs = [(policy_name, seconds, gnd, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
-                 command[i], rate[i], pushes[i], log, _pick(dyn, i)) for i in range(n)]
+                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i)) for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:
                 out = pool.map(_native_job, jobs, chunksize=1)
@@ -337,7 +352,7 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
 _COMPILED: dict = {}
 
 
-def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max_batch: int, min_batch: int, dyn=None):
+def _run_mjx(env, pol: Policy, keys, ters, command, rate, goal, pushes, log: bool, max_batch: int, min_batch: int, dyn=None):
     n = len(command)
     # chunks of a power of two (at least min_batch, at most max_batch): a few sizes, so the compiled
     # batches are reused across the calls of a sweep (a bisection: pass its largest call's size as
@@ -346,10 +361,11 @@ def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max
     mx = put_mjx(_native_model(env.ground, env.terrain_cfg))
     fn_key = (env, chunk, log, pushes.shape[1], dyn is not None)
     if fn_key not in _COMPILED:
-        def batch(mx, M, mean, std, offset, keys, ters, command, rate, pushes, dyn):
+        def batch(mx, M, mean, std, offset, keys, ters, command, rate, goal, pushes, dyn):
             mxb, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
-            one = lambda m, k, t, c, r, p, dy: envlib.episode(env, m, M, mean, std, offset, k, t, c, r, p, log=log, dyn=dy)
-            return jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0, 0))(mxb, keys, ters, command, rate, pushes, dyn)
+            one = lambda m, k, t, c, r, g, p, dy: envlib.episode(env, m, M, mean, std, offset, k, t, c, r, p, log=log, dyn=dy,
+                                                                 command_goal=g)
+            return jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0, 0, 0))(mxb, keys, ters, command, rate, goal, pushes, dyn)
 
         _COMPILED[fn_key] = jax.jit(batch)
     fn = _COMPILED[fn_key]
@@ -359,7 +375,7 @@ def _run_mjx(env, pol: Policy, keys, ters, command, rate, pushes, log: bool, max
         idx = np.arange(lo, lo + chunk) % n
         take = lambda x: jnp.asarray(np.asarray(x)[idx])
         out = fn(mx, *w, take(keys),
-                 terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(pushes),
+                 terrain.Terrain(take(ters.family), take(ters.params)), take(command), take(rate), take(goal), take(pushes),
                  None if dyn is None else randomize.Dynamics(*(take(x) for x in dyn)))
         outs.append(jax.device_get(out))
         outs[-1] = jax.tree_util.tree_map(lambda x: np.asarray(x)[: min(chunk, n - lo)], outs[-1])

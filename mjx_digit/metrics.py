@@ -21,7 +21,9 @@ A control step counts ("live") when the robot had not fallen before it and has n
   the variant for drives that cannot recover energy. Undefined (NaN) when d < EvalConfig.cot_min_distance;
 - command tracking: |(v_x, v_y) - (v_x^d, v_y^d)| in the heading frame (the controller's filtered torso
   velocity) and |e_phi|, mean and worst over live steps; and the mean (v_x, v_y) itself, which says
-  whether the commanded velocity was reached on average (the error's mean also holds the stride's sway).
+  whether the commanded velocity was reached on average (the error's mean also holds the stride's sway);
+  also over the "settled" live steps only, those whose (v_x^d, v_y^d) did not change in the step (all of
+  them under a held command; under a ramp, the steps after it reached its goal).
 """
 
 from __future__ import annotations
@@ -57,20 +59,24 @@ class Acc(NamedTuple):
     heading_err_max: object
     vx_sum: object  # m/s, heading-frame velocity (v_x, v_y) summed over live steps
     vy_sum: object
+    settled_steps: object  # live steps whose commanded (v_x^d, v_y^d) did not change in the step
+    vx_settled_sum: object  # m/s, (v_x, v_y) summed over those
+    vy_settled_sum: object
 
 
 def init(xp) -> Acc:
     z = xp.asarray(0.0)
-    return Acc(z, xp.asarray(False), *([z] * 18))
+    return Acc(z, xp.asarray(False), *([z] * 21))
 
 
 def update(acc: Acc, live, fell, *, rpy, heading_err, height_err, along, vel, vel_err, work_abs, work_pos,
-           cfg: EvalConfig, xp) -> Acc:
+           cfg: EvalConfig, xp, settled=True) -> Acc:
     """One control step. live: the step counts (see the module docstring); fell: the robot has fallen by
     the end of this step; rpy: torso roll, pitch, yaw (rad); heading_err: e_phi (rad); height_err: pelvis
     height above the terrain minus the nominal height (m); along: distance from the start along the
     commanded heading (m); vel: (v_x, v_y) in the heading frame (m/s); vel_err: |(v_x, v_y) - (v_x^d,
-    v_y^d)| (m/s); work_abs, work_pos: the motors' work during the step (J, see `power`)."""
+    v_y^d)| (m/s); work_abs, work_pos: the motors' work during the step (J, see `power`); settled: the
+    commanded (v_x^d, v_y^d) did not change in the step."""
     w = xp.where(live, 1.0, 0.0)
     roll, pitch, yaw, h = xp.abs(rpy[0]), xp.abs(rpy[1]), xp.abs(heading_err), xp.abs(height_err)
     in_r = roll <= math.radians(cfg.roll_band_deg)
@@ -102,6 +108,9 @@ def update(acc: Acc, live, fell, *, rpy, heading_err, height_err, along, vel, ve
         heading_err_max=mx(acc.heading_err_max, yaw),
         vx_sum=acc.vx_sum + w * vel[0],
         vy_sum=acc.vy_sum + w * vel[1],
+        settled_steps=acc.settled_steps + w * settled,
+        vx_settled_sum=acc.vx_settled_sum + w * settled * vel[0],
+        vy_settled_sum=acc.vy_settled_sum + w * settled * vel[1],
     )
 
 
@@ -116,7 +125,7 @@ def power(torque, qvel, xp):
 EPISODE_KEYS = ("success", "steps", "distance_m", "speed_mps", "roll_deg_max", "pitch_deg_max", "yaw_err_deg_max",
                 "height_err_m_max", "in_band_frac", "in_roll_frac", "in_pitch_frac", "in_yaw_frac", "in_height_frac",
                 "cot", "cot_pos", "tracking_err_mps_mean", "tracking_err_mps_max", "heading_err_deg_mean",
-                "heading_err_deg_max", "vx_mean_mps", "vy_mean_mps")
+                "heading_err_deg_max", "vx_mean_mps", "vy_mean_mps", "settled_frac", "vx_settled_mps", "vy_settled_mps")
 
 
 def finish(acc: Acc, control_dt: float, mass, cfg: EvalConfig = EvalConfig()) -> dict[str, np.ndarray]:
@@ -149,6 +158,10 @@ def finish(acc: Acc, control_dt: float, mass, cfg: EvalConfig = EvalConfig()) ->
             "heading_err_deg_max": np.rad2deg(a.heading_err_max),
             "vx_mean_mps": a.vx_sum / steps,
             "vy_mean_mps": a.vy_sum / steps,
+            "settled_frac": a.settled_steps / steps,
+            # NaN where no live step was settled (a ramp that never reached its goal)
+            "vx_settled_mps": np.where(a.settled_steps > 0, a.vx_settled_sum / np.maximum(a.settled_steps, 1.0), np.nan),
+            "vy_settled_mps": np.where(a.settled_steps > 0, a.vy_settled_sum / np.maximum(a.settled_steps, 1.0), np.nan),
         }
     return out
 
@@ -188,4 +201,7 @@ def summary(ep: dict[str, np.ndarray]) -> dict[str, float | None]:
         "heading_err_deg_max": float(np.max(ep["heading_err_deg_max"])),
         "vx_mean_mps": float(np.mean(ep["vx_mean_mps"])),
         "vy_mean_mps": float(np.mean(ep["vy_mean_mps"])),
+        "settled_frac": float(np.mean(ep["settled_frac"])),
+        "vx_settled_mps": _nanstat(np.mean, ep["vx_settled_mps"]),
+        "vy_settled_mps": _nanstat(np.mean, ep["vy_settled_mps"]),
     }

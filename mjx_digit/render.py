@@ -178,7 +178,8 @@ def render_episode(args) -> dict:
 
         try:
             acc, _ = rollout.native_episode(m, ep.env, ep.walker, ep.qpos0, ep.terrain, ep.command, ep.command_rate,
-                                            ep.pushes, stop_on_fall=False, on_step=on_step, dyn=ep.dyn)
+                                            ep.pushes, stop_on_fall=False, on_step=on_step, dyn=ep.dyn,
+                                            command_goal=ep.command_goal)
         finally:
             if writer is not None:
                 writer.close()

@@ -112,7 +112,7 @@ def mjx_init(mx, ix: Indices, qpos0):
 
 def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: terrain.Terrain, command,
                    command_rate=(0.0, 0.0, 0.0), pushes=None, log: bool = False, stop_on_fall: bool = True,
-                   on_step: Callable | None = None, dyn=None):
+                   on_step: Callable | None = None, dyn=None, command_goal=None):
     """One episode of `env` (its controller, terminations and metrics) in native MuJoCo, the controller
     being the robot's (deploy.Controller) fed through the adapter state.measurement_from_mujoco: the same
     steps as env.step, over NumPy (float64). Commands are not clipped to the policy's trained range (an
@@ -123,9 +123,10 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     cannot change any more), else it simulates on to the end (videos; the controller damps after a fall).
     dyn: a randomize.Dynamics whose model part `m` carries already (randomize.apply_native); its motor
     strength, command delay and observation noise act here as in env.step and env.episode (the noise drawn
-    from NumPy's generator seeded by qpos0, so not the MJX episode's draws)."""
+    from NumPy's generator seeded by qpos0, so not the MJX episode's draws). command_goal: (3,) where each
+    component's command_rate stops (NaN or None: never), as env.reset's."""
     from mjx_digit.deploy import Controller
-    from mjx_digit.env import StepLog, fallen
+    from mjx_digit.env import StepLog, fallen, ramp_command
 
     ix = indices()
     cfg = env.ctrl
@@ -142,6 +143,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         ctl = Controller(*walker, cfg, env.task, clip_commands=False, env_cfg=env.env, deploy_cfg=deploy_cfg)
     command = np.asarray(command, np.float64)
     rate = np.asarray(command_rate, np.float64)
+    goal = np.full(3, np.nan) if command_goal is None else np.asarray(command_goal, np.float64)  # env.reset's
     pushes = np.zeros((0, 4)) if pushes is None else np.asarray(pushes, np.float64).reshape(-1, 4)
     # the stand baseline: the joint PD hold instead of the gait's command (the controller still observes)
     stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None
@@ -197,7 +199,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         # native MuJoCo resets the state itself when the acceleration blows up: count that as NaN too
         nan = not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
             d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-        command = command + rate * cfg.control_dt
+        command_before, command = command, ramp_command(command, rate, goal, cfg.control_dt, np)
         ctl.observe(state.measurement_from_mujoco(ix, d), command)
         robot = ctl.robot if not ctl.fault else state.from_mujoco(ix, d)  # a fault freezes the controller's
         gs = ctl.gait
@@ -211,7 +213,8 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
             acc, live, fell, rpy=robot.rpy, heading_err=gait.heading_error(command, robot.rpy[2], np),
             height_err=height - env.nominal_height, along=float(np.dot(pos[0:2] - start, heading)),
             vel=gs.vel[0:2], vel_err=float(np.linalg.norm(command[0:2] - gs.vel[0:2])), work_abs=work_abs if not nan else 0.0,
-            work_pos=work_pos if not nan else 0.0, cfg=env.eval_cfg, xp=np)
+            work_pos=work_pos if not nan else 0.0, cfg=env.eval_cfg, xp=np,
+            settled=bool(np.all(command[0:2] == command_before[0:2])))
         if log:
             logs.append(StepLog(pos=pos, height=height, rpy=robot.rpy, command=command.copy(),
                                 action=a if a is not None else np.zeros(env.action_dim),

@@ -124,3 +124,16 @@ def test_bad_input(tmp_path, args):
     p = _run(*args, "--out", str(out))
     assert p.returncode == 2 and "error:" in p.stderr
     assert not out.exists()
+
+
+def test_forward_ramp_judges_the_held_part():
+    """forward_ramp: the mean velocity after the ramp reached x (vx_settled_mps) must reach x, within the
+    speed kinds' tolerance; NaN (the ramp never ended) fails, and so does a fall."""
+    import numpy as np
+
+    sc = limits.scenario("forward_ramp", 0.5)
+    assert sc.speed == 0.5 and sc.accel_mps2 == limits.RAMP_ACCEL
+    ep = {"success": np.array([1.0, 1.0, 1.0, 0.0]), "vx_settled_mps": np.array([0.45, 0.30, np.nan, 0.5]),
+          "vx_mean_mps": np.array([0.40, 0.40, 0.40, 0.40])}
+    ok, metric, _ = limits.episode_success("forward_ramp", 0.5, ep, 0.3, 20.0)
+    assert metric == "vx_settled_mps" and ok.tolist() == [True, False, False, False]
