@@ -5,7 +5,7 @@ Most rows come from the Section V experiments' results folders (experiments/resu
 
 | row | from |
 |---|---|
-| pi_slope inclines / declines, pi_stair steps up / down, pi_command forward / backward / sideways / turn | limits/ (bisection, 16 x 20 s, >= 80 %) |
+| pi_slope inclines / declines, pi_stair steps up / down, pi_command forward (a step from rest; ramped) / backward / sideways / turn | limits/ (bisection, 16 x 20 s, >= 80 %) |
 | pi_slope on varying slopes and sinusoids it was not trained on | cot/ (each terrain 16 x 20 s) |
 | all: the above under mass +-15 %, friction 0.5 / 1.2, +5 ms delay | robustness/ (16 x 20 s per cell) |
 | all: the sim-to-sim gate (issue 15's "Sim-to-sim gate") | gate/TASK.json (`python -m mjx_digit.gate POLICY --out ...`) |
@@ -124,6 +124,10 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
     limit_row("stair", "stair_up", "m", "steps up to 0.15 m, up", lambda v, s: v >= 0.15 - 1e-9)
     limit_row("stair", "stair_down", "m", "steps up to 0.15 m, down", lambda v, s: v <= -0.15 + 1e-9)
     limit_row("command", "forward", "m/s", "0.5 m/s forward", lambda v, s: v >= 0.5 - 1e-9)
+    # the same speed reached as pi_command was trained to change speed (0.2 m/s per 3 s): a row of its own,
+    # beside the step from rest above, not instead of it
+    limit_row("command", "forward_ramp", "m/s", "0.5 m/s forward, ramped as trained (0 -> v at 0.2 m/s per 3 s)",
+              lambda v, s: v >= 0.5 - 1e-9)
     limit_row("command", "backward", "m/s", "0.2 m/s backward", lambda v, s: v <= -0.2 + 1e-9)
     limit_row("command", "sideways", "m/s", "0.2 m/s sideways", lambda v, s: v >= 0.2 - 1e-9)
     limit_row("command", "turn", "deg/s", "turning in place (heading error <= 10 deg)", lambda v, s: v > 0)

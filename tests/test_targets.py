@@ -26,7 +26,7 @@ def _folders(root):
     limits = {"policies": {
         "slope": {"limits": {"incline": _limit(25.0, "at hi"), "decline": _limit(-9.8)}},
         "stair": {"limits": {"stair_up": _limit(0.09), "stair_down": _limit(-0.16)}},
-        "command": {"limits": {"forward": _limit(0.65), "backward": _limit(-0.1), "sideways": _limit(None, "below lo"),
+        "command": {"limits": {"forward": _limit(0.65), "forward_ramp": _limit(1.0, "at hi"), "backward": _limit(-0.1), "sideways": _limit(None, "below lo"),
                                "turn": _limit(20.0)}}}}
     cot = {"variants": {"mujoco": {"varying:a": {"group": "varying slope", "success_rate": 0.9},
                                    "varying:b": {"group": "varying slope", "success_rate": 0.5},
@@ -56,6 +56,7 @@ def test_rows_judge_each_target_from_the_folders(tmp_path):
     assert met[("pi_stair", "steps up to 0.15 m, up")] is False and met[("pi_stair", "steps up to 0.15 m, down")] is True
     assert met[("pi_command", "0.5 m/s forward")] is True and met[("pi_command", "0.2 m/s backward")] is False
     assert met[("pi_command", "0.2 m/s sideways")] is False  # failing at the easy end is measured, not missing
+    assert met[("pi_command", "0.5 m/s forward, ramped as trained")] is True
     assert met[("pi_command", "torso in all bands >= 95 % of live steps")] is True
     assert met[("pi_slope", "torso in all bands >= 95 % of live steps")] is False
     assert met[("pi_stair", "recovers from 120 N, 0.1 s pushes, side and front, in place")] is False
