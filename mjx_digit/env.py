@@ -60,7 +60,7 @@ class EnvState(NamedTuple):
     pose: state.Measurement  # the measurement its pose came from, ControlConfig.pose_lag earlier
     dyn: randomize.Dynamics  # this episode's dynamics (nominal unless randomised; the model part is applied by episode)
     jc_prev: gait.JointCommand  # the last step's joint command (what a delayed command still applies)
-    command_goal: object  # (3,) where each component's command_rate stops (evaluation: a ramp to a speed); NaN: never
+    command_goal: object  # (3,) where each component's command_rate stops (evaluation: a ramp to a speed); +-NO_GOAL: never
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,12 +144,19 @@ def _initial_command(env: Env, key):
     return jnp.array([jax.random.uniform(key, (), minval=lo, maxval=min(hi, lo + env.env.command_dvx)), 0.0, 0.0])
 
 
+NO_GOAL = 1e9  # a command goal never reached (finite: a state holds no NaN or infinity unless the simulation blew up)
+
+
+def unbounded_goal(rate, xp=jnp):
+    """The goal that never stops a rate: +NO_GOAL for rates >= 0, -NO_GOAL for negative ones."""
+    return xp.where(xp.asarray(rate) >= 0, NO_GOAL, -NO_GOAL)
+
+
 def ramp_command(command, rate, goal, dt, xp=jnp):
-    """The command after one control step of its constant rate, each component stopping at its goal where
-    that is finite (NaN: no goal), xp-generic (env.step and rollout.native_episode)."""
+    """The command after one control step of its constant rate, each component stopping at its goal (on the
+    rate's side; unbounded_goal: never), xp-generic (env.step and rollout.native_episode)."""
     new = command + rate * dt
-    capped = xp.where(rate >= 0, xp.minimum(new, goal), xp.maximum(new, goal))
-    return xp.where(xp.isnan(goal), new, capped)
+    return xp.where(rate >= 0, xp.minimum(new, goal), xp.maximum(new, goal))
 
 
 def _next_command(env: Env, command, t, key, rate=0.0, goal=None):
@@ -208,7 +215,7 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry).
     command: the initial (v_x^d, v_y^d, phi^d), None draws the task's (training); command_rate: its
     constant rate of change where commands are not drawn (default 0); command_goal: (3,) where each
-    component's rate stops (NaN or None: never; ramp_command); pushes: (K, 4) (disturbance.py);
+    component's rate stops (None: never, unbounded_goal; ramp_command); pushes: (K, 4) (disturbance.py);
     dyn: randomize.Dynamics (None: nominal), whose model part `mx` must carry already (episode applies it)."""
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
@@ -219,7 +226,7 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     robot = state.from_measurement(meas, jnp)
     command = _initial_command(env, k_cmd) if command is None else jnp.asarray(command, jnp.float32)
     rate = jnp.zeros(3) if command_rate is None else jnp.asarray(command_rate, jnp.float32)
-    goal = jnp.full(3, jnp.nan) if command_goal is None else jnp.asarray(command_goal, jnp.float32)
+    goal = unbounded_goal(rate) if command_goal is None else jnp.asarray(command_goal, jnp.float32)
     pushes = jnp.zeros((0, 4)) if pushes is None else jnp.asarray(pushes, jnp.float32)
     gs, obs = gait.observe(gait.init_gait(robot, jnp), robot, command, env.ctrl, jnp)
     false = jnp.asarray(False)

@@ -131,17 +131,17 @@ def default_speed(task: str) -> float:
 
 
 def command_of(sc: Scenario, task: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(initial command (v_x^d, v_y^d, phi^d), its rate of change, where each rate stops (NaN: never)) of a
-    scenario; with accel_mps2 the speeds ramp from 0 to (speed, lateral)."""
+    """(initial command (v_x^d, v_y^d, phi^d), its rate of change, where each rate stops (env.unbounded_goal:
+    never)) of a scenario; with accel_mps2 the speeds ramp from 0 to (speed, lateral)."""
     v = default_speed(task) if sc.speed is None else sc.speed
     target = np.array([v, sc.lateral], np.float32)
-    if sc.accel_mps2 > 0:
-        start, speed_rate, goal = np.zeros(2, np.float32), np.sign(target) * sc.accel_mps2, target
-    else:
-        start, speed_rate, goal = target, np.zeros(2, np.float32), np.full(2, np.nan, np.float32)
-    phi = math.radians(sc.heading_deg)
-    return (np.array([*start, phi], np.float32), np.array([*speed_rate, math.radians(sc.yaw_rate_deg_s)], np.float32),
-            np.array([*goal, np.nan], np.float32))
+    ramp = sc.accel_mps2 > 0
+    start = np.zeros(2, np.float32) if ramp else target
+    rate = np.array([*(np.sign(target) * sc.accel_mps2 if ramp else (0.0, 0.0)), math.radians(sc.yaw_rate_deg_s)], np.float32)
+    goal = envlib.unbounded_goal(rate, np).astype(np.float32)
+    if ramp:
+        goal[:2] = target
+    return np.array([*start, math.radians(sc.heading_deg)], np.float32), rate, goal
 
 
 def eval_env(pol: Policy, seconds: float, ground: str, noise: float = 0.02, fall_height: float | None = None,
@@ -256,7 +256,7 @@ class NativeEpisode(NamedTuple):
     command_rate: np.ndarray
     pushes: np.ndarray
     dyn: object = None  # randomize.Dynamics of the scenario's dynamics spec (None: the model's); m carries it
-    command_goal: np.ndarray | None = None  # where each command_rate stops (NaN: never)
+    command_goal: np.ndarray | None = None  # where each command_rate stops (None: never)
 
 
 def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, noise: float = 0.02,

@@ -124,9 +124,9 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     dyn: a randomize.Dynamics whose model part `m` carries already (randomize.apply_native); its motor
     strength, command delay and observation noise act here as in env.step and env.episode (the noise drawn
     from NumPy's generator seeded by qpos0, so not the MJX episode's draws). command_goal: (3,) where each
-    component's command_rate stops (NaN or None: never), as env.reset's."""
+    component's command_rate stops (None: never), as env.reset's."""
     from mjx_digit.deploy import Controller
-    from mjx_digit.env import StepLog, fallen, ramp_command
+    from mjx_digit.env import StepLog, fallen, ramp_command, unbounded_goal
 
     ix = indices()
     cfg = env.ctrl
@@ -143,7 +143,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         ctl = Controller(*walker, cfg, env.task, clip_commands=False, env_cfg=env.env, deploy_cfg=deploy_cfg)
     command = np.asarray(command, np.float64)
     rate = np.asarray(command_rate, np.float64)
-    goal = np.full(3, np.nan) if command_goal is None else np.asarray(command_goal, np.float64)  # env.reset's
+    goal = unbounded_goal(rate, np) if command_goal is None else np.asarray(command_goal, np.float64)  # env.reset's
     pushes = np.zeros((0, 4)) if pushes is None else np.asarray(pushes, np.float64).reshape(-1, 4)
     # the stand baseline: the joint PD hold instead of the gait's command (the controller still observes)
     stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None

@@ -12,9 +12,8 @@ POLICY = "experiments/policies/command.npz"
 
 @pytest.mark.parametrize("xp", [np, jnp])
 def test_ramp_command_stops_at_its_goal(xp):
-    nan = float("nan")
     cmd, rate = xp.asarray([0.0, 0.1, 0.5]), xp.asarray([1.0, -1.0, 2.0])
-    goal = xp.asarray([0.05, 0.0, nan])  # up to 0.05, down to 0.0, heading: no goal
+    goal = xp.asarray([0.05, 0.0, envlib.NO_GOAL])  # up to 0.05, down to 0.0, heading: never stops
     out = [cmd]
     for _ in range(10):
         out.append(envlib.ramp_command(out[-1], rate, goal, 0.01, xp))
@@ -22,8 +21,10 @@ def test_ramp_command_stops_at_its_goal(xp):
     np.testing.assert_allclose(out[:6, 0], [0.0, 0.01, 0.02, 0.03, 0.04, 0.05], atol=1e-6)
     assert np.all(out[6:, 0] == np.asarray(goal)[0])  # held exactly at the goal
     np.testing.assert_allclose(out[-1, 1], 0.0, atol=1e-7)  # the negative rate stops at its goal too
-    np.testing.assert_allclose(out[-1, 2], 0.5 + 10 * 0.02, atol=1e-6)  # NaN: the rate never stops
-    no_goal = envlib.ramp_command(cmd, rate, xp.full(3, nan), 0.01, xp)
+    np.testing.assert_allclose(out[-1, 2], 0.5 + 10 * 0.02, atol=1e-6)
+    free = envlib.unbounded_goal(rate, xp)
+    np.testing.assert_array_equal(np.asarray(free), [envlib.NO_GOAL, -envlib.NO_GOAL, envlib.NO_GOAL])
+    no_goal = envlib.ramp_command(cmd, rate, free, 0.01, xp)
     np.testing.assert_array_equal(np.asarray(no_goal), np.asarray(cmd + rate * 0.01))  # as before any goal
 
 
@@ -32,11 +33,11 @@ def test_scenario_ramp_and_its_checks():
     np.testing.assert_allclose(cmd[:2], 0.0)
     np.testing.assert_allclose(rate[:2], [0.2, -0.2])
     np.testing.assert_allclose(goal[:2], [0.5, -0.1])
-    assert np.isnan(goal[2])
+    assert goal[2] == envlib.NO_GOAL and np.isfinite(goal).all()
     cmd, rate, goal = evaluation.command_of(evaluation.Scenario(speed=0.5), "command")  # no ramp: as before
     np.testing.assert_allclose(cmd[:2], [0.5, 0.0])
     np.testing.assert_allclose(rate, 0.0)
-    assert np.isnan(goal).all()
+    np.testing.assert_array_equal(goal, envlib.NO_GOAL)
     for bad in (-0.1, float("inf")):
         with pytest.raises(evaluation.EvaluationError, match="accel_mps2"):
             evaluation.Scenario(speed=0.5, accel_mps2=bad).check()
