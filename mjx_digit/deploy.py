@@ -18,7 +18,9 @@ gait.py, estimation.py, kinematics.py, trajectory.py and policy.py, the very cod
 Safety: a measurement that is non-finite or out of range (config.DeployConfig), a bad command, or a fall
 (torso roll or pitch beyond EnvConfig.max_tilt, the training environment's termination) latches a damping
 command (zero position gains, DeployConfig.damping_kd, zero feed-forward) whose `reason` says why, until
-`reset()`. Commands outside the policy's trained range are clipped (`MotorCommand.clipped`). A
+`reset()`. Commands outside the policy's trained range are clipped, and the command policy's speeds
+change no faster than its training commands did (`MotorCommand.clipped`; `clip_commands=False` turns
+both off, as native evaluations do). A
 measurement of the wrong shape is a programming error: ValueError naming the field.
 """
 
@@ -51,7 +53,7 @@ class MotorCommand(NamedTuple):
     tau_ff: np.ndarray  # (2, 6) N m: the torso regulation at this step's attitude (stance hip roll/pitch)
     reason: str  # "" while walking; else why this is the damping command
     command: np.ndarray  # (3,) the (v_x^d m/s, v_y^d m/s, phi^d rad) used, after clipping
-    clipped: bool  # the command asked was outside the policy's trained range and was clipped
+    clipped: bool  # the command used is not the one asked: outside the trained range, or changing faster than trained
 
 
 def command_range(task: str, env_cfg: EnvConfig = EnvConfig(), deploy_cfg: DeployConfig = DeployConfig()):
@@ -148,6 +150,14 @@ class Controller:
         (vxl, vxh), (vyl, vyh) = command_range(task, env_cfg, deploy_cfg)
         self._cmd_lo, self._cmd_hi = np.array([vxl, vyl, -np.inf]), np.array([vxh, vyh, np.inf])
         self._cmd_lo_list, self._cmd_hi_list = self._cmd_lo.tolist(), self._cmd_hi.tolist()
+        # The command policy's speeds change no faster than its training commands did (EnvConfig: at most
+        # command_dvx / command_dvy per command_period, from a first v_x^d in [vx_lo, vx_lo + command_dvx]
+        # and v_y^d = 0): a 0.5 m/s step from standing, never trained, makes a quarter of the episodes run
+        # backwards and fall (BENCHMARKS.md), the same speed reached at the trained rate walks
+        self.limit_rate = clip_commands and self.task == "command"
+        self._rate_step = [env_cfg.command_dvx / env_cfg.command_period * ctrl.control_dt,
+                           env_cfg.command_dvy / env_cfg.command_period * ctrl.control_dt]
+        self._start_lo, self._start_hi = [vxl, 0.0], [min(vxh, vxl + env_cfg.command_dvx), 0.0]
         self.limit = np.tile(np.asarray(MOTOR_TORQUE_LIMIT, np.float64), (2, 1))
         self._damping_kd = np.tile(np.asarray(deploy_cfg.damping_kd, np.float64), (2, 1))
         c = deploy_cfg
@@ -178,6 +188,7 @@ class Controller:
         self.fault = ""  # latched reason of the damping command
         self._jc = None  # gait.JointCommand of the last step
         self._command, self._clipped = np.zeros(3), False
+        self._rate_started = False  # the rate limit's first command (limit_rate) is still to come
         self._poses = collections.deque(maxlen=self.pose_lag_calls)  # (quat, motor_q, joint_q) of torques() calls
 
     # -- the control rate ---------------------------------------------------------------------------
@@ -226,6 +237,14 @@ class Controller:
             return f"command {values}: non-finite"
         if self.clip_commands:  # np.minimum(np.maximum(c, lo), hi) in Python floats (np.maximum's rule on ties)
             clipped = [_lower(_upper(v, lo), hi) for v, lo, hi in zip(values, self._cmd_lo_list, self._cmd_hi_list)]
+            if self.limit_rate:
+                if self._rate_started:  # each speed moves at most its rate step from the last command used
+                    prev = self._command.tolist()
+                    clipped[:2] = [v if abs(v - p) <= r else (p + r if v > p else p - r)
+                                   for v, p, r in zip(clipped[:2], prev[:2], self._rate_step)]
+                else:  # the first command after reset: within the range training episodes started from
+                    clipped[:2] = [_lower(_upper(v, lo), hi) for v, lo, hi in zip(clipped[:2], self._start_lo, self._start_hi)]
+                    self._rate_started = True
             self._clipped = clipped != values
             c = np.array(clipped)
         else:

@@ -68,7 +68,7 @@ def command_ctl():
 def test_step_gives_a_walking_command(command_ctl):
     _, _, meas = _stand_measurement()
     command_ctl.reset()
-    mc = command_ctl.step(meas, (0.3, 0.0, 0.0))
+    mc = command_ctl.step(meas, (0.2, 0.0, 0.0))
     assert mc.reason == "" and not mc.clipped
     assert mc.q_target.shape == mc.kp.shape == mc.kd.shape == mc.tau_ff.shape == (2, 6)
     assert (mc.kp[0] > 0).all()  # the left leg swings first, on joint PD
@@ -130,16 +130,49 @@ def test_nonfinite_torques_between_steps_damp(command_ctl):
 def test_commands_are_clipped_to_the_trained_range(command_ctl):
     _, _, meas = _stand_measurement()
     command_ctl.reset()
-    mc = command_ctl.step(meas, (0.9, -0.4, 0.2))
-    assert mc.clipped and mc.reason == ""
-    lo, hi = EnvConfig().command_vx_range[1], EnvConfig().command_vy_range[0]
-    np.testing.assert_allclose(mc.command, [lo, hi, 0.2])
-    assert not command_ctl.step(meas, (0.2, 0.1, 0.2)).clipped
+    command_ctl.limit_rate = False  # the range alone (the rate limit: the test below)
+    try:
+        mc = command_ctl.step(meas, (0.9, -0.4, 0.2))
+        assert mc.clipped and mc.reason == ""
+        lo, hi = EnvConfig().command_vx_range[1], EnvConfig().command_vy_range[0]
+        np.testing.assert_allclose(mc.command, [lo, hi, 0.2])
+        assert not command_ctl.step(meas, (0.2, 0.1, 0.2)).clipped
+    finally:
+        command_ctl.limit_rate = True
     mc = command_ctl.step(meas, (np.nan, 0.0, 0.0))
     _assert_damping(mc, "command")
     slope = deploy.Controller.from_npz(str(POLICIES / "slope.npz"))
     mc = slope.step(meas, (0.8, 0.0, 0.0))
     assert mc.clipped and mc.command[0] == DeployConfig().terrain_vx_range[1]
+
+
+def test_command_speeds_change_no_faster_than_trained(command_ctl):
+    """The command policy on the robot: the first command after reset starts within the training's first
+    commands (v_x^d <= 0.2, v_y^d = 0), then each speed moves at most command_dv / command_period per
+    control step toward what is asked; the heading is not limited; clip_commands=False turns it off."""
+    _, _, meas = _stand_measurement()
+    env, dt = EnvConfig(), command_ctl.ctrl.control_dt
+    ax, ay = env.command_dvx / env.command_period * dt, env.command_dvy / env.command_period * dt
+    command_ctl.reset()
+    mc = command_ctl.step(meas, (0.5, 0.1, 0.3))  # from standing: 0.5 m/s forward, 0.1 m/s left
+    assert mc.clipped and mc.reason == ""
+    np.testing.assert_array_equal(mc.command, [0.2, 0.0, 0.3])
+    vx = [mc.command[0]]
+    for _ in range(5):
+        mc = command_ctl.step(meas, (0.5, 0.1, 0.3))
+        vx.append(mc.command[0])
+        assert mc.clipped
+    np.testing.assert_allclose(np.diff(vx), ax, rtol=1e-12)
+    np.testing.assert_allclose(mc.command[1], 5 * ay, rtol=1e-12)
+    for _ in range(int(0.3 / ax) + 2):  # 0.5 m/s reached after 0.3 / ax more steps, then held as asked
+        mc = command_ctl.step(meas, (0.5, 0.1, 0.3))
+    assert mc.command[0] == 0.5 and not command_ctl.step(meas, (0.5, mc.command[1], 0.3)).clipped
+    mc = command_ctl.step(meas, (0.0, 0.0, 0.3))  # stopping is limited too
+    np.testing.assert_allclose(mc.command[0], 0.5 - ax, rtol=1e-12)
+    free = deploy.Controller.from_npz(str(POLICIES / "command.npz"), clip_commands=False)
+    assert not free.step(meas, (0.5, 0.1, 0.3)).clipped
+    slope = deploy.Controller.from_npz(str(POLICIES / "slope.npz"))  # terrain policies: range only
+    assert not slope.limit_rate and not slope.step(meas, (0.3, 0.0, 0.0)).clipped
 
 
 def test_bad_input_is_a_clear_error(command_ctl, tmp_path):
