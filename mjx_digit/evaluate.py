@@ -32,6 +32,9 @@ from mjx_digit.model import GROUNDS
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m mjx_digit.evaluate", description=__doc__.split("\n\n")[0])
     add_episode_options(p)
+    p.add_argument("--robot-limits", action="store_true",
+                   help="native only: the controller clips the command to the trained range and limits how fast "
+                        "the command policy's speeds change, as deploy.Controller does on the robot")
     p.add_argument("--episodes", type=_positive_int, default=8)
     p.add_argument("--backend", default="mjx", choices=BACKENDS)
     p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
@@ -139,7 +142,8 @@ def run_episodes(args, log: bool = False) -> evaluation.Result:
     """The command line's evaluation (evaluation.run of its one scenario)."""
     return evaluation.run(args.policy, [scenario(args)], args.episodes, args.seconds, args.backend, seed=args.seed,
                           noise=args.noise, fall_height=args.fall_height, log=log,
-                          workers=getattr(args, "workers", 1), ground_name=getattr(args, "ground", None))
+                          workers=getattr(args, "workers", 1), ground_name=getattr(args, "ground", None),
+                          robot_limits=getattr(args, "robot_limits", False))
 
 
 def main(argv=None) -> int:
@@ -152,7 +156,8 @@ def main(argv=None) -> int:
         parser.error(str(error))
     out = {"policy": args.policy, "terrain": args.terrain, "backend": args.backend, "episodes": args.episodes,
            "seconds": args.seconds, "seed": args.seed, "speed": args.speed, "lateral": args.lateral,
-           "heading_deg": args.heading_deg, "yaw_rate_deg": args.yaw_rate_deg, "accel": args.accel, "push": args.push,
+           "heading_deg": args.heading_deg, "yaw_rate_deg": args.yaw_rate_deg, "accel": args.accel,
+           "robot_limits": args.robot_limits, "push": args.push,
            "dynamics": args.dynamics,
            "ground": result.ground, "wall_s": round(time.time() - t0, 2), "summary": result.summaries[0]}
     if args.json:

@@ -230,7 +230,7 @@ def _pick(dyn, i: int):
 
 def _native_job(job):
     """One native episode (top level so that a process pool can run it)."""
-    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, goal, pushes, log, dyn = job
+    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, goal, pushes, log, dyn, limits = job
     pol = load_policy(name)
     env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
@@ -238,7 +238,7 @@ def _native_job(job):
     if dyn is not None:
         m = randomize.apply_native(m, dyn)
     acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log, dyn=dyn,
-                                       command_goal=goal)
+                                       command_goal=goal, robot_limits=limits)
     if logs is not None:
         logs = envlib.StepLog(*(np.stack(x) for x in zip(*logs)))
     return np.asarray(acc, np.float64), logs
@@ -298,14 +298,20 @@ def _pad_log(lg, n):
 
 def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds: float, backend: str = "mjx",
         seed: int = 0, noise: float = 0.02, fall_height: float | None = None, log: bool = False, workers: int = 1,
-        max_batch: int = 4096, min_batch: int = 16, eval_cfg: EvalConfig = EvalConfig(), ground_name: str | None = None) -> Result:
+        max_batch: int = 4096, min_batch: int = 16, eval_cfg: EvalConfig = EvalConfig(), ground_name: str | None = None,
+        robot_limits: bool = False) -> Result:
     """Play `episodes` episodes of `seconds` of each scenario with the policy; see the module docstring.
     MJX plays chunks of a power of two members between min_batch and max_batch (one compile per size).
-    ground_name: model.GROUNDS, None chooses (`_ground`: the policy's training ground where it can)."""
+    ground_name: model.GROUNDS, None chooses (`_ground`: the policy's training ground where it can).
+    robot_limits (native only): the controller clips and rate-limits the command as on the robot
+    (deploy.Controller); the metrics still judge the command asked."""
     import time
 
     if backend not in BACKENDS:
         raise EvaluationError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    if robot_limits and backend != "mujoco":
+        raise EvaluationError("robot_limits: the robot controller's command clipping and rate limit run natively only "
+                              "(backend mujoco); the MJX controller has neither")
     scenarios = tuple(scenarios)
     if not scenarios:
         raise EvaluationError("no scenario to evaluate (an empty sweep)")
@@ -330,7 +336,7 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     else:
         qpos0 = _start_qpos(env, keys)
         jobs = [(policy_name, seconds, gnd, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
-                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i)) for i in range(n)]
+                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i), robot_limits) for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:
                 out = pool.map(_native_job, jobs, chunksize=1)

@@ -112,7 +112,7 @@ def mjx_init(mx, ix: Indices, qpos0):
 
 def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: terrain.Terrain, command,
                    command_rate=(0.0, 0.0, 0.0), pushes=None, log: bool = False, stop_on_fall: bool = True,
-                   on_step: Callable | None = None, dyn=None, command_goal=None):
+                   on_step: Callable | None = None, dyn=None, command_goal=None, robot_limits: bool = False):
     """One episode of `env` (its controller, terminations and metrics) in native MuJoCo, the controller
     being the robot's (deploy.Controller) fed through the adapter state.measurement_from_mujoco: the same
     steps as env.step, over NumPy (float64). Commands are not clipped to the policy's trained range (an
@@ -124,7 +124,9 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     dyn: a randomize.Dynamics whose model part `m` carries already (randomize.apply_native); its motor
     strength, command delay and observation noise act here as in env.step and env.episode (the noise drawn
     from NumPy's generator seeded by qpos0, so not the MJX episode's draws). command_goal: (3,) where each
-    component's command_rate stops (None: never), as env.reset's."""
+    component's command_rate stops (None: never), as env.reset's. robot_limits: the controller clips the
+    command to the trained range and limits its rate as on the robot (deploy.Controller's clip_commands;
+    off by default: evaluations probe beyond the range, and MJX has neither)."""
     from mjx_digit.deploy import Controller
     from mjx_digit.env import StepLog, fallen, ramp_command, unbounded_goal
 
@@ -138,9 +140,9 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         from mjx_digit import joint_space
         from mjx_digit.deploy_joint import JointController
         ctl = JointController(walker.M, walker.mean, walker.std, joint_space.nominal_q(ix.stand_qpos, ix.act_qpos), env.joint,
-                              cfg, env.task, clip_commands=False, env_cfg=env.env, deploy_cfg=deploy_cfg)
+                              cfg, env.task, clip_commands=robot_limits, env_cfg=env.env, deploy_cfg=deploy_cfg)
     else:
-        ctl = Controller(*walker, cfg, env.task, clip_commands=False, env_cfg=env.env, deploy_cfg=deploy_cfg)
+        ctl = Controller(*walker, cfg, env.task, clip_commands=robot_limits, env_cfg=env.env, deploy_cfg=deploy_cfg)
     command = np.asarray(command, np.float64)
     rate = np.asarray(command_rate, np.float64)
     goal = unbounded_goal(rate, np) if command_goal is None else np.asarray(command_goal, np.float64)  # env.reset's
