@@ -159,7 +159,7 @@ def finish(result: dict, out: pathlib.Path | None) -> int:
 
 
 def write_snapshots(path: pathlib.Path, exports: list, log: pathlib.Path) -> None:
-    """Every export as snap_NNNN.npz with snapshots.json ([{file, s, iteration}]) and the trainer's log in
+    """Every export (its snapshot file, policy_NNNN.npz) with snapshots.json ([{file, s, iteration}]) and the trainer's log in
     one .tar.gz, replaced atomically."""
     import io
     import tarfile
