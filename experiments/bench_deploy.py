@@ -91,7 +91,7 @@ def main(argv=None) -> int:
     def control_mjdata(i):
         robot = state.from_mujoco_frames(ix, datas[i % n])
         gs, obs = gait.observe(base["gs"], robot, command, cfg, np)
-        a = policy.act(w.M, obs, w.mean, w.std, w.offset, cfg, np)
+        a = policy.act(w.M, obs, w.mean, w.std, w.offset, cfg, np, gait.lateral_command(gs, command, np))
         base["gs"], base["jc"] = gs, gait.joint_command(gs, robot, a, cfg, np)
 
     control_mjdata(0)

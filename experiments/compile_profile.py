@@ -79,7 +79,7 @@ def main(argv=None) -> int:
 
     def control_step(m, t, k, Mi):
         s = envlib.reset(env, m, k, t)
-        return envlib.step(env, m, s, policy.act(Mi, s.obs, zeros, ones, offset, env.ctrl, jnp)).data.qpos
+        return envlib.step(env, m, s, envlib.act(env, s, Mi, s.obs, zeros, ones, offset)).data.qpos
 
     def episode(m, t, k, Mi):
         return envlib.episode(env, m, Mi, zeros, ones, offset, k, t).ret

@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 from brax.envs import base
 
-from mjx_digit import env as envlib, policy, terrain
+from mjx_digit import env as envlib, gait, policy, terrain
 from mjx_digit.config import EnvConfig
 from mjx_digit.model import put_mjx
 
@@ -72,11 +72,13 @@ class DigitEnv(base.Env):
     def backend(self) -> str:
         return "mjx"
 
-    def _action(self, raw):
+    def _action(self, raw, s: envlib.EnvState):
         if self.env.controller == "joint":
             return jnp.clip(raw, -1.0, 1.0)
         eye = jnp.eye(policy.ACTION_DIM)
-        return policy.act(eye, raw, 0.0, 1.0, jnp.asarray(self.offset), self._act_ctrl, jnp)
+        # the lateral feed-forward reads the command, not the observation: it stays on, as in env.act
+        return policy.act(eye, raw, 0.0, 1.0, jnp.asarray(self.offset), self._act_ctrl, jnp,
+                          gait.lateral_command(s.gait, s.command, jnp))
 
     def reset(self, rng: jax.Array) -> base.State:
         k_ter, k_ep = jax.random.split(rng)
@@ -89,7 +91,7 @@ class DigitEnv(base.Env):
 
     def step(self, state: base.State, action: jax.Array) -> base.State:
         s0 = state.pipeline_state
-        s = envlib.step(self.env, self._mx, s0, self._action(action))
+        s = envlib.step(self.env, self._mx, s0, self._action(action, s0))
         heading = jnp.array([jnp.cos(s.command[2]), jnp.sin(s.command[2])])
         progress = jnp.dot(s.data.qpos[0:2] - s0.data.qpos[0:2], heading)
         return state.replace(pipeline_state=s, obs=s.obs, reward=s.reward, done=s.done.astype(jnp.float32),

@@ -187,6 +187,22 @@ class ControlConfig:
     # 8 x 20 s, flat). It is zero at the training speed: training is unchanged. None: off (pi_command learns
     # its step length from v_x^d, with l0 = 0).
     step_feedforward_speed: float | None = None
+    # Lateral feed-forward (policy.act): where set (the command task), y' gets this times the mirrored v_y^d
+    # (left-equivalent: the swing foot lands further towards the commanded side on either leg), in s (m of
+    # y' per m/s). 0.25 = 1 / (2 f): the foot lands half a step's sideways travel ahead, chosen from that
+    # rule, not fitted. Without it pi_command's only lateral drive is its e_vy feedback, which overshoots at
+    # small commands and runs away from 0.2 m/s (issue 15's gain scan: 0.1 m/s -> 0.214, 0.2 m/s -> 1.35,
+    # 0/8 walk); with it, 0.1 -> 0.122 and 0.2 -> 0.23 (native, 8 x 20 s, v_x^d = 0, the committed matrix).
+    # Zero at v_y^d = 0. None: off (terrain tasks; their small lateral commands are steering corrections).
+    lateral_feedforward: float | None = None
+    # Landing on the support plane (gait.joint_command, trajectory.on_support_plane): where on (the slope
+    # task), the swing foot's landing height follows the estimated support plane's pitch alpha (the
+    # geometry: tan(alpha) times the distance ahead of the stance toe, no gain to fit), on top of the
+    # policy's z'. Measured natively with the committed pi_slope (trained without it), 8 x 20 s per slope:
+    # +20 deg 0/8 -> 8/8, -20 deg 0/8 -> 8/8, +25 deg 0/8 either way (BENCHMARKS.md). Off for stairs (their
+    # treads are flat: the support plane there is a foot tipped on an edge) and the command task (flat).
+    landing_on_plane: bool = False
+    plane_max_pitch: float = 0.6  # rad (34 deg), the support-plane pitch the landing height follows at most
 
 
 # Per-task departures from ControlConfig. Stair policies (Section III-D): "we explicitly choose a higher
@@ -195,7 +211,7 @@ class ControlConfig:
 # stubs a riser of 8.5 cm or more and the robot topples over it); 0.14 m at 2.5 Hz walked 3/3, 2/3, 1/3;
 # higher swings at 2 Hz lose the flat gait (0.12 m: 0/3 even on 0.3/0.05).
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
-TASK_CONTROL = {"slope": {"step_feedforward_speed": TERRAIN_SPEED}, "command": {},
+TASK_CONTROL = {"slope": {"step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True}, "command": {"lateral_feedforward": 0.25},
                 "stair": {"swing_height": 0.14, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 

@@ -285,7 +285,8 @@ class Controller:
             z = np.zeros((2, 6))
             return MotorCommand(z, z, self._damping_kd, z, self.fault or "no measurement observed yet",
                                 self._command, self._clipped)
-        self.action = policy.act(self.M, self.obs, self.obs_mean, self.obs_std, self.action_offset, self.ctrl, xp)
+        self.action = policy.act(self.M, self.obs, self.obs_mean, self.obs_std, self.action_offset, self.ctrl, xp,
+                                 gait.lateral_command(self.gait, self._command, xp))
         jc = self._jc = gait.joint_command(self.gait, self.robot, self.action, self.ctrl, xp)
         tau_ff = gait.torso_regulation(jc.stance, self._meas.quat, self._meas.gyro, self.ctrl, xp)
         return MotorCommand(jc.q_target, jc.kp, jc.kd, tau_ff, "", self._command, self._clipped)

@@ -250,12 +250,13 @@ def _joint_obs(env: Env, robot, command, t, jc):
                                env.joint, jnp)
 
 
-def act(env: Env, M, obs, mean, std, offset):
-    """The policy's action: the linear policy (walk, stand: M (5, 12), offset (5,)) or, for the joint
-    controller, the MLP (M: its layers ((W, b), ...), mean/std its normaliser, offset unused)."""
+def act(env: Env, s: EnvState, M, obs, mean, std, offset):
+    """The policy's action in state `s` (its command and swing leg: the lateral feed-forward's input): the
+    linear policy (walk, stand: M (5, 12), offset (5,)) or, for the joint controller, the MLP (M: its
+    layers ((W, b), ...), mean/std its normaliser, offset unused)."""
     if env.controller == "joint":
         return mlp.forward(M, env.joint.activation, mean, std, obs, jnp)
-    return policy.act(M, obs, mean, std, offset, env.ctrl, jnp)
+    return policy.act(M, obs, mean, std, offset, env.ctrl, jnp, gait.lateral_command(s.gait, s.command, jnp))
 
 
 def joint_command(env: Env, s: EnvState, action) -> gait.JointCommand:
@@ -363,7 +364,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
         obs = s.obs
         if dyn is not None and env.controller != "joint":  # (the noise is defined on the walk observation)
             obs = obs + dyn.obs_noise * jax.random.normal(jax.random.fold_in(s.key, OBS_NOISE_STREAM), obs.shape)
-        a = act(env, M, obs, mean, std, offset)
+        a = act(env, s, M, obs, mean, std, offset)
         w = live.astype(jnp.float32)
         s2 = step(env, mx, s, a)
         pos = s2.data.qpos[0:3]

@@ -30,7 +30,7 @@ import numpy as _np
 from numpy import *  # noqa: F401,F403  (the namespace: everything else is NumPy's own)
 
 __all__ = [name for name in dir(_np) if not name.startswith("_")] + [  # noqa: PLE0604
-    "stack", "clip", "maximum", "minimum", "broadcast_to", "where", "cumsum", "cos", "sin", "sqrt", "arctan2", "arcsin"]
+    "stack", "clip", "maximum", "minimum", "broadcast_to", "where", "cumsum", "cos", "sin", "tan", "sqrt", "arctan2", "arcsin"]
 
 _ndarray, _float64, _add = _np.ndarray, _np.float64, _np.add
 
@@ -88,8 +88,8 @@ def clip(a, a_min, a_max):
     return _np_minimum(_np_maximum(a, a_min), a_max)
 
 
-_np_cos, _np_sin, _np_sqrt, _np_arctan2, _np_arcsin = _np.cos, _np.sin, _np.sqrt, _np.arctan2, _np.arcsin
-_mcos, _msin, _msqrt = _math.cos, _math.sin, _math.sqrt
+_np_cos, _np_sin, _np_tan, _np_sqrt, _np_arctan2, _np_arcsin = _np.cos, _np.sin, _np.tan, _np.sqrt, _np.arctan2, _np.arcsin
+_mcos, _msin, _mtan, _msqrt = _math.cos, _math.sin, _math.tan, _math.sqrt
 
 
 def cos(x):
@@ -110,6 +110,16 @@ def sin(x):
         except ValueError:
             return _float(_np_sin(x))
     return _np_sin(x)
+
+
+def tan(x):
+    """np.tan; of a Python float, math.tan (as cos)."""
+    if x.__class__ is _float:
+        try:
+            return _mtan(x)
+        except ValueError:
+            return _float(_np_tan(x))
+    return _np_tan(x)
 
 
 def sqrt(x):

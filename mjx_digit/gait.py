@@ -184,8 +184,13 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     psi_m = rpy[0] * side  # mirrored roll and support-plane roll
     gamma_m = plane[0] * side
 
+    # stance toe (mirrored, left-equivalent: y times -side), read by the landing height and the stance knee
+    toe_st = kinematics.components(_pick(robot.toe, 1 - gs.swing))
+
     # swing leg: trajectory -> IK -> joint targets, ankle regulation from the measured hips
     land = trajectory.landing_parts(a, cfg, xp)
+    if cfg.landing_on_plane:
+        land = trajectory.on_support_plane(land, toe_st[0], plane[1], cfg, xp)
     tx, ty, tz = trajectory.swing_parts(gs.tau, gs.start, land, cfg, xp)
     hip_yaw = -a[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
     hr, hp, knee = kinematics.leg_ik_parts(tx, ty, tz, hip_yaw, 1, xp)
@@ -194,7 +199,6 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     swing_q = [hr * side, hip_yaw * side, hp * side, knee * side, tp * side, tr * side]
 
     # stance leg: knee holds the leg length at the current toe x, y; hip yaw returns to 0
-    toe_st = kinematics.components(_pick(robot.toe, 1 - gs.swing))  # mirrored (left-equivalent): y times -side
     z_st = cfg.nominal_toe[2] + a[4]
     knee_st = kinematics.leg_knee(toe_st[0], toe_st[1] * -side, z_st, 0.0 * hip_yaw, 1, xp)  # leg_ik_parts' knee
     zero = 0.0 * knee_st
@@ -207,11 +211,17 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     return JointCommand(q_target=q_target, kp=kp, kd=kd, stance=xp.asarray(stance, dtype=q_target.dtype))
 
 
+def lateral_command(gs: GaitState, command, xp):
+    """The commanded lateral velocity v_y^d mirrored for the swing leg (left-equivalent, as the observation
+    and the action are): what policy.act's lateral feed-forward reads."""
+    return kinematics.components(command)[1] * _side(gs.swing, xp)
+
+
 def control_step(gs: GaitState, robot: RobotState, command, M, mean, std, offset, cfg: ControlConfig, xp):
     """One control step with the linear policy: observe, act, command. Returns (gait state, joint command,
     mirrored observation)."""
     gs, obs = observe(gs, robot, command, cfg, xp)
-    action = policy.act(M, obs, mean, std, offset, cfg, xp)
+    action = policy.act(M, obs, mean, std, offset, cfg, xp, lateral_command(gs, command, xp))
     return gs, joint_command(gs, robot, action, cfg, xp), obs
 
 

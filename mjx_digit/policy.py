@@ -18,6 +18,7 @@ ACTION_NAMES = ("step_length", "varphi", "x_shift", "y_shift", "z_shift")
 OBS_DIM, ACTION_DIM = len(OBS_NAMES), len(ACTION_NAMES)
 _V_X_D = OBS_NAMES.index("v_x_d")
 _STEP_LENGTH_UNIT = tuple(float(n == "step_length") for n in ACTION_NAMES)  # the feed-forward acts on the step only
+_Y_SHIFT_UNIT = tuple(float(n == "y_shift") for n in ACTION_NAMES)  # the lateral feed-forward acts on y' only
 TASKS = ("slope", "stair", "command")
 
 # Sign of each observation under the left/right mirror (y -> -y): roll, yaw and lateral terms flip.
@@ -119,11 +120,18 @@ def _action_arrays(cfg: ControlConfig):
     return out
 
 
-def act(M, obs, mean, std, offset, cfg: ControlConfig, xp):
+def act(M, obs, mean, std, offset, cfg: ControlConfig, xp, lateral_command=None):
     """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped; where
-    cfg.step_feedforward_speed is set, the step length also gets (v_x^d - it) / step_frequency (config.py)."""
+    cfg.step_feedforward_speed is set, the step length also gets (v_x^d - it) / step_frequency, and where
+    cfg.lateral_feedforward is set, y' gets it times `lateral_command`, the mirrored v_y^d of this step
+    (gait.lateral_command; required then: the observation holds only the error e_vy) (config.py)."""
     scale, low, high = _action_arrays(cfg)
     a = offset + xp.asarray(scale) * (M @ ((obs - mean) / std))
+    if cfg.lateral_feedforward is not None:
+        if lateral_command is None:
+            raise ValueError("the lateral feed-forward (ControlConfig.lateral_feedforward) needs the mirrored v_y^d: "
+                             "pass lateral_command (gait.lateral_command)")
+        a = a + (cfg.lateral_feedforward * lateral_command) * xp.asarray(_Y_SHIFT_UNIT)
     if cfg.step_feedforward_speed is not None:
         if obs.shape[-1] != OBS_DIM:
             raise ValueError(f"the step feed-forward reads v_x^d from a ({OBS_DIM},) observation, got shape {obs.shape}")

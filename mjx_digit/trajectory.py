@@ -36,6 +36,19 @@ def landing_parts(action, cfg: ControlConfig, xp):
     return x0 + dx + 0.5 * ell * xp.cos(phi), y0 + dy + 0.5 * ell * xp.sin(phi), z0 + dz
 
 
+def on_support_plane(land, stance_x, alpha, cfg: ControlConfig, xp):
+    """The landing point (x, y, z components) with its height moved onto the estimated support plane:
+    z - tan(alpha) (x - stance_x), alpha the plane's pitch (> 0 a descent: the ground ahead is lower),
+    stance_x the stance toe's x (both in the hip frame, the hips side by side). The nominal landing
+    height z0 + z' is a flat-ground one; on a slope the ground at the landing point is l tan(alpha)
+    higher or lower, which the policy's z' (a linear map of alpha within its +-6 cm) does not follow: the
+    swing foot struck an incline early in its phase and stepped ever shorter and faster until the robot
+    fell (ControlConfig.landing_on_plane; BENCHMARKS.md). alpha is clipped to cfg.plane_max_pitch."""
+    x, y, z = components(land)
+    a = xp.clip(alpha, -cfg.plane_max_pitch, cfg.plane_max_pitch)
+    return x, y, z - xp.tan(a) * (x - stance_x)
+
+
 def swing_point(tau, start, land, cfg: ControlConfig, xp):
     """Semi-ellipse from `start` (the lift-off point) to `land` at phase tau in [0, 1].
 

@@ -31,7 +31,7 @@ def trace(env, mx, walker, key, ter, commands, pushes):
         return gait.joint_torques(jc, m.motor_q, m.motor_qd, m.quat, m.gyro, limit, env.ctrl, jnp)
 
     def body(s, cmd_next):
-        a = policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp)
+        a = envlib.act(env, s, M, s.obs, mean, std, offset)
         jc = envlib.joint_command(env, s, a)
         s2 = envlib.step(env, mx, s._replace(command=cmd_next), a)
         rec = dict(meas=s.meas, command=s.command, jc=jc, u0=torques(jc, s.meas), last=s2.pose,

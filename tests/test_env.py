@@ -328,7 +328,7 @@ def stepper():
     mean, std = jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM)
 
     def one_step(s):
-        return E.step(env, mx, s, policy.act(M, s.obs, mean, std, offset, env.ctrl, jnp))
+        return E.step(env, mx, s, E.act(env, s, M, s.obs, mean, std, offset))
 
     reset = jax.jit(jax.vmap(lambda k, t: E.reset(env, mx, k, t)))
     keys = jax.random.split(jax.random.PRNGKey(3), 2)

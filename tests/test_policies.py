@@ -70,8 +70,61 @@ def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_
         M, obs = 0.1 * rng.standard_normal((policy.ACTION_DIM, policy.OBS_DIM)), 0.05 * rng.standard_normal(policy.OBS_DIM)
         mean, std, offset = np.zeros(policy.OBS_DIM), np.ones(policy.OBS_DIM), np.zeros(policy.ACTION_DIM)
         off = dataclasses.replace(cfg, step_feedforward_speed=None)
-        at = lambda v, c=cfg: policy.act(M, np.concatenate([obs[:-1], [v]]), mean, std, offset, c, np)  # noqa: E731
+        at = lambda v, c=cfg: policy.act(M, np.concatenate([obs[:-1], [v]]), mean, std, offset, c, np, 0.0)  # noqa: E731
         v0 = np.float32(0.2)  # commands are float32 (evaluation.command_of, MJX)
         np.testing.assert_array_equal(at(v0), at(v0, off))  # the training speed: unchanged, to the bit
         want = (-0.1 / cfg.step_frequency) if task != "command" else 0.0  # the command task: off
         np.testing.assert_allclose(at(0.1) - at(0.1, off), [want, 0, 0, 0, 0], atol=1e-8)
+
+
+def test_lateral_feedforward_moves_y_shift_with_the_mirrored_lateral_command_for_the_command_task_only():
+    from mjx_digit import gait
+
+    rng = np.random.default_rng(1)
+    M, obs = 0.1 * rng.standard_normal((policy.ACTION_DIM, policy.OBS_DIM)), 0.05 * rng.standard_normal(policy.OBS_DIM)
+    mean, std, offset = np.zeros(policy.OBS_DIM), np.ones(policy.OBS_DIM), np.zeros(policy.ACTION_DIM)
+    for task in policy.TASKS:
+        cfg = evaluation.control_config(task)
+        off = dataclasses.replace(cfg, lateral_feedforward=None)
+        gain = 0.25 if task == "command" else 0.0  # 1 / (2 f) at the command task's 2 Hz; terrain tasks: off
+        for swing, side in ((0, 1.0), (1, -1.0)):
+            gs = gait.GaitState(*([None] * len(gait.GaitState._fields)))._replace(swing=np.int32(swing))
+            lat = gait.lateral_command(gs, np.array([0.3, 0.12, 0.0]), np)
+            assert lat == pytest.approx(0.12 * side)  # left-equivalent: a right swing sees -v_y^d
+            d = policy.act(M, obs, mean, std, offset, cfg, np, lat) - policy.act(M, obs, mean, std, offset, off, np)
+            np.testing.assert_allclose(d, [0, 0, 0, gain * 0.12 * side, 0], atol=1e-7)
+        np.testing.assert_array_equal(policy.act(M, obs, mean, std, offset, cfg, np, 0.0),
+                                      policy.act(M, obs, mean, std, offset, off, np))  # v_y^d = 0: unchanged
+    with pytest.raises(ValueError, match="lateral_command"):
+        policy.act(M, obs, mean, std, offset, evaluation.control_config("command"), np)
+
+
+def test_command_policy_walks_sideways_at_0_2_mps_with_the_lateral_feedforward():
+    """Issue 15's sideways target: pi_command at v_x^d = 0, v_y^d = 0.2 m/s (natively, committed matrix);
+    without the feed-forward it ran away (1.35 m/s, every episode fell); the limits' bar: the mean v_y
+    within 0.05 + 25 % of the command."""
+    s = _run("--policy", str(POLICIES / "command.npz"), "--speed", "0", "--lateral", "0.2", "--seconds", "10",
+             "--episodes", "1", "--backend", "mujoco", "--terrain", "flat")
+    assert s["success_rate"] == 1.0 and abs(s["vy_mean_mps"] - 0.2) <= 0.1, s
+
+
+def test_landing_on_the_support_plane_puts_the_landing_point_on_the_plane():
+    from mjx_digit import trajectory
+
+    cfg = evaluation.control_config("slope")
+    assert cfg.landing_on_plane and not evaluation.control_config("stair").landing_on_plane
+    for deg in (-20.0, 0.0, 12.0, 25.0):
+        alpha = np.radians(deg)  # > 0: a descent
+        x, y, z = trajectory.on_support_plane((0.25, 0.04, -0.9), -0.05, alpha, cfg, np)
+        # 0.30 m ahead of the stance toe on a plane of pitch alpha: lower by 0.30 tan(alpha)
+        assert (x, y) == (0.25, 0.04) and z == pytest.approx(-0.9 - 0.30 * np.tan(alpha), abs=1e-12)
+    _, _, z = trajectory.on_support_plane((0.25, 0.04, -0.9), -0.05, 1.5, cfg, np)  # a tipped foot: clipped
+    assert z == pytest.approx(-0.9 - 0.30 * np.tan(cfg.plane_max_pitch))
+
+
+def test_slope_policy_walks_up_20_deg_with_the_landing_on_the_support_plane():
+    """Without it the committed pi_slope fell on +20 deg within 5 s in 8 of 8 episodes (the swing foot
+    struck the incline early, the steps grew ever shorter and faster); with it 8 of 8 walked 20 s."""
+    s = _run("--policy", str(POLICIES / "slope.npz"), "--terrain", "slope:20", "--seconds", "10", "--episodes", "1",
+             "--backend", "mujoco")
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 1.5, s

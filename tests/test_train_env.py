@@ -87,6 +87,6 @@ def test_warm_start_is_the_hand_tuned_policy():
             mean, std = (np.asarray(x) for x in ars.normalizer_mean_std(ars_cfg, state.normalizer))
             offset_b = policy.offset_with_bias(offset, np.asarray(cfg.action_scale), np.asarray(state.bias))
             for obs in s:
-                ours = policy.act(np.asarray(state.M), obs, mean, std, offset_b, cfg, np)
-                hand = policy.act(M0, obs, np.zeros(12), np.ones(12), policy.action_offset(task, cfg, EnvConfig().terrain_speed), cfg, np)
+                ours = policy.act(np.asarray(state.M), obs, mean, std, offset_b, cfg, np, 0.1)
+                hand = policy.act(M0, obs, np.zeros(12), np.ones(12), policy.action_offset(task, cfg, EnvConfig().terrain_speed), cfg, np, 0.1)
                 np.testing.assert_allclose(ours, hand, atol=1e-5)
