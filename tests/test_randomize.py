@@ -47,8 +47,10 @@ def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
     plain = jax.jit(lambda k: E.episode(env, mx, M, zeros, ones, offset, k, ter))(key)
     with_dyn = jax.jit(lambda k, d: E.episode(env, mx, M, zeros, ones, offset, k, ter, dyn=d))
     same = with_dyn(key, E.nominal_dynamics(mx))
+    # the same episode to float32 rounding: the two programs compile (fuse) differently, and since the slope
+    # task's landing on the support plane (a tan in the step) they differ in the last bit of a sum (1e-7)
     for a, b in zip(jax.tree_util.tree_leaves(plain), jax.tree_util.tree_leaves(same)):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-6, atol=1e-6)
     drawn = jax.tree_util.tree_map(lambda x: x[0], randomize.sample(jax.random.PRNGKey(3), 1, CFG, mx.nbody, mx.nv,
                                                                     E.OBS_SCALE_PRIOR))
     other = with_dyn(key, drawn)
