@@ -88,48 +88,31 @@ def clip(a, a_min, a_max):
     return _np_minimum(_np_maximum(a, a_min), a_max)
 
 
-_np_cos, _np_sin, _np_tan, _np_sqrt, _np_arctan2, _np_arcsin = _np.cos, _np.sin, _np.tan, _np.sqrt, _np.arctan2, _np.arcsin
-_mcos, _msin, _mtan, _msqrt = _math.cos, _math.sin, _math.tan, _math.sqrt
+_np_arctan2, _np_arcsin = _np.arctan2, _np.arcsin
 
 
-def cos(x):
-    """np.cos; of a Python float, math.cos (a Python float of the same value)."""
-    if x.__class__ is _float:
-        try:
-            return _mcos(x)
-        except ValueError:  # +-inf: NumPy's NaN (and its warning)
-            return _float(_np_cos(x))
-    return _np_cos(x)
+def _math_on_floats(name, why):
+    """np.NAME; of a Python float, math.NAME (a Python float of the same value: `why`); where math raises
+    (+-inf for cos/sin/tan, x < 0 for sqrt), NumPy's NaN and its warning. One shape for the four."""
+    np_fn, math_fn = getattr(_np, name), getattr(_math, name)
+
+    def fn(x):
+        if x.__class__ is _float:
+            try:
+                return math_fn(x)
+            except ValueError:
+                return _float(np_fn(x))
+        return np_fn(x)
+
+    fn.__name__ = fn.__qualname__ = name
+    fn.__doc__ = f"np.{name}; of a Python float, math.{name} ({why})."
+    return fn
 
 
-def sin(x):
-    """np.sin; of a Python float, math.sin (as cos)."""
-    if x.__class__ is _float:
-        try:
-            return _msin(x)
-        except ValueError:
-            return _float(_np_sin(x))
-    return _np_sin(x)
-
-
-def tan(x):
-    """np.tan; of a Python float, math.tan (as cos)."""
-    if x.__class__ is _float:
-        try:
-            return _mtan(x)
-        except ValueError:
-            return _float(_np_tan(x))
-    return _np_tan(x)
-
-
-def sqrt(x):
-    """np.sqrt; of a Python float, math.sqrt (correctly rounded, as NumPy's; NumPy's NaN for x < 0)."""
-    if x.__class__ is _float:
-        try:
-            return _msqrt(x)
-        except ValueError:
-            return _float(_np_sqrt(x))
-    return _np_sqrt(x)
+cos = _math_on_floats("cos", "libm's, as NumPy's float64 cos")
+sin = _math_on_floats("sin", "libm's, as NumPy's float64 sin")
+tan = _math_on_floats("tan", "libm's, as NumPy's float64 tan")
+sqrt = _math_on_floats("sqrt", "correctly rounded, as NumPy's")
 
 
 def arctan2(y, x):
