@@ -210,9 +210,16 @@ class ControlConfig:
 # (0.3/0.05, 0.4/0.085, 0.5/0.1 m): swing height 0.08 m at 2 Hz walked 3/3, 0/3, 0/3 (the swing foot's toe
 # stubs a riser of 8.5 cm or more and the robot topples over it); 0.14 m at 2.5 Hz walked 3/3, 2/3, 1/3;
 # higher swings at 2 Hz lose the flat gait (0.12 m: 0/3 even on 0.3/0.05).
+# Swing height 0.14 -> 0.22 m (issue 15, session 16), with the committed pi_stair's matrix (trained at 0.14;
+# experiments/recontrol.py carried it over): at 0.14 the front edge of the swing foot topped out at 0.116 m
+# above the tread it left and stubbed every riser taller (traced, stairs:0.4,0.12), so the stair limit sat at
+# +0.094 m. Native, 4 x 20 s per terrain of the wide stair set (terrain.TRAIN_STAIRS_WIDE) and flat, episodes
+# walking >= 1 m without a fall, at 0.14 / 0.22 / 0.26 m: flat 4/4/4; 0.3/0.05 4/4/4; 0.4/0.085 4/4/4;
+# 0.5/0.1 2/4/4; 0.5/0.125 0/4/4; 0.55/0.15 0/0/1; 0.5/-0.1 3/4/4; 0.55/-0.15 2/4/4 (0.16-0.20: between).
+# 0.22 is the lowest that walks every entry but the top one (BENCHMARKS.md "The stair swing height").
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True}, "command": {"lateral_feedforward": 0.25},
-                "stair": {"swing_height": 0.14, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
+                "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 
 def control_config(task: str) -> ControlConfig:

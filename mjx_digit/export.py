@@ -221,6 +221,35 @@ def controller_fields(ctrl, offset) -> dict:
     }
 
 
+def recontrol(src: str, dst: str, ctrl, reason: str) -> dict:
+    """Write `src`'s policy (matrix, mask, normaliser, action offset, task, model hash: unchanged) to
+    `dst` with the controller fields of `ctrl` (a config.ControlConfig) where they differ: for a
+    controller constant changed after training, so that check_controller accepts the file under the new
+    controller. The file says so: its config JSON gains an entry under "controller_changes" (each changed
+    field's old and new value, `reason`, the source file's SHA-256), so a reader can tell a matrix trained
+    under other constants from one trained under these. Atomic (export_policy). Returns the changes
+    ({field: [old, new]}); raises PolicyFileError for an unreadable `src`, a blank `reason` or no change."""
+    if not reason.strip():
+        raise PolicyFileError("recontrol: give the reason for the controller change")
+    arrays = read_npz(src)
+    try:
+        _validate(arrays, None)
+    except PolicyFileError as error:
+        raise PolicyFileError(f"{src}: {error}") from None
+    fields = controller_fields(ctrl, arrays["action_offset"])
+    changed = {k: [np.asarray(arrays[k]).tolist(), np.asarray(v).tolist()] for k, v in fields.items()
+               if np.shape(arrays[k]) != np.shape(v) or not np.allclose(arrays[k], v)}
+    if not changed:
+        raise PolicyFileError(f"recontrol: {src} already carries this controller's constants")
+    config = json.loads(str(arrays["config"]))
+    config.setdefault("controller_changes", []).append(
+        {"changes": changed, "reason": reason, "source_sha256": hashlib.sha256(pathlib.Path(src).read_bytes()).hexdigest()})
+    export_policy(dst, M=arrays["M"], mask=arrays["mask"], obs_mean=arrays["obs_mean"], obs_std=arrays["obs_std"],
+                  task=str(arrays["task"]), config_json=json.dumps(config), model_hash=str(arrays["model_sha256"]),
+                  extras={**{k: arrays[k] for k in EXTRA_FIELDS}, **fields})
+    return changed
+
+
 def check_controller(path: str, pol: "Policy", ctrl) -> None:
     """Refuses a policy whose controller constants differ from `ctrl`'s (a config.ControlConfig): it
     would not behave as trained. Raises PolicyFileError naming the first field that differs."""

@@ -135,3 +135,27 @@ def test_export_validates_and_never_leaves_a_partial_file(tmp_path, monkeypatch)
         _export(path, task="stair")
     assert path.read_bytes() == before  # the old policy is intact
     assert sorted(p.name for p in tmp_path.iterdir()) == ["policy.npz"]
+
+
+def test_recontrol_keeps_the_policy_changes_the_controller_fields_and_says_so(tmp_path):
+    import dataclasses
+
+    from mjx_digit.config import control_config
+
+    src, dst = tmp_path / "src.npz", tmp_path / "dst.npz"
+    ctrl = control_config("slope")
+    _export(src, extras={**export.controller_fields(ctrl, np.zeros(5)), "action_offset": EXTRAS["action_offset"]})
+    new = dataclasses.replace(ctrl, swing_height=0.2)
+    changed = export.recontrol(str(src), str(dst), new, "a test")
+    assert list(changed) == ["swing_height"] and changed["swing_height"][1] == pytest.approx(0.2)
+    a, b = load_policy(str(src)), load_policy(str(dst))
+    for key in ("M", "mask", "obs_mean", "obs_std", "action_offset", "pd_kp", "torso_gains"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+    assert float(b.swing_height) == pytest.approx(0.2) and b.task == a.task and b.model_sha256 == a.model_sha256
+    record = json.loads(b.config)["controller_changes"][-1]
+    assert record["reason"] == "a test" and record["changes"]["swing_height"][0] == pytest.approx(ctrl.swing_height)
+    with pytest.raises(PolicyFileError, match="already carries"):
+        export.recontrol(str(dst), str(dst), new, "again")
+    with pytest.raises(PolicyFileError, match="reason"):
+        export.recontrol(str(src), str(dst), new, "  ")
+    assert float(load_policy(str(dst)).swing_height) == pytest.approx(0.2)  # a refused call wrote nothing

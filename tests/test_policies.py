@@ -128,3 +128,12 @@ def test_slope_policy_walks_up_20_deg_with_the_landing_on_the_support_plane():
     s = _run("--policy", str(POLICIES / "slope.npz"), "--terrain", "slope:20", "--seconds", "10", "--episodes", "1",
              "--backend", "mujoco")
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 1.5, s
+
+
+def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
+    """The stair swing height 0.22 m (config.TASK_CONTROL, was 0.14): at 0.14 the swing foot's front edge
+    topped out at 0.116 m and stubbed taller risers; the committed pi_stair fell at the first 12.5 cm riser
+    in 4 of 4 native episodes (under 1.3 m each), and at 0.22 walked 20 s in 4 of 4."""
+    s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.5,0.125", "--seconds", "10",
+             "--episodes", "1", "--backend", "mujoco")
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 1.5, s
