@@ -44,6 +44,8 @@ TERRAINS = {"slope": ("slope:13", "slope:-13", "varying:10,-10,5,-5"), "stair": 
 def main(argv=None) -> int:
     p = common.parser(NAME, __doc__)
     p.add_argument("--policies", default="slope,stair,command", help="comma list of slope, stair, command")
+    p.add_argument("--merge-into", metavar="DIR", help="replace the rows of --policies in DIR's results (a full run of "
+                   "the same episodes and seconds) with this run's, keep the others, and rewrite DIR")
     args = p.parse_args(argv)
     tasks = [t.strip() for t in args.policies.split(",") if t.strip()]
     bad = [t for t in tasks if t not in TERRAINS]
@@ -68,8 +70,32 @@ def main(argv=None) -> int:
                 print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(SHIFTS, walked)),
                       flush=True)
     command = "python experiments/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    if args.merge_into:
+        rows, command = _merged(pathlib.Path(args.merge_into), rows, tasks, episodes, seconds, command.strip())
+        out = pathlib.Path(args.merge_into)
+    _write(out, episodes, seconds, rows, command.strip())
+    print(f"wrote {out}")
+    return 0
+
+
+
+def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, seconds: float, command: str):
+    """The rows of folder/results.json with those of `tasks` replaced by `rows`; its command with this one
+    appended. Exits (common.fail) if that run's episodes or seconds differ from this one's."""
+    import json
+
+    old = json.loads((folder / "results.json").read_text())
+    if (old["episodes"], old["seconds"]) != (episodes, seconds):
+        common.fail(f"--merge-into: {folder} holds {old['episodes']} x {old['seconds']} s episodes, this run "
+                    f"{episodes} x {seconds} s")
+    kept = [r for r in old["rows"] if r["policy"] not in tasks]
+    return kept + rows, f"{old['command']} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
+
+
+def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command: str) -> None:
+    """results.json, results.csv and robustness.png of `rows` under `out`."""
     common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows,
-                                             "command": command.strip()})
+                                             "command": command})
     common.write_csv(out / "results.csv", rows)
     fig, ax = common.figure(figsize=(9, 4))
     labels = list(SHIFTS)
@@ -85,8 +111,6 @@ def main(argv=None) -> int:
     ax.axhline(0.8, color="k", lw=0.8, ls="--")
     ax.legend(fontsize=7, ncol=2)
     common.save_figure(fig, out / "robustness.png")
-    print(f"wrote {out}")
-    return 0
 
 
 def report(results_root: pathlib.Path) -> str:

@@ -68,6 +68,12 @@ def _by_leg(swing, a, b, xp):
 
 _MIRROR_Y = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 1.0]])  # trajectory.mirror's factors, by swing leg
 _MIRROR_Y.setflags(write=False)
+# A step ends when tau reaches 1 to within this: tau sums step_frequency * control_dt once per control step,
+# and at 2.5 Hz (the stair task) fifty sums of 0.02 are 1.0000000000000004 in float64 (the robot side) but
+# 0.99999964 in float32 (MJX), so a step that ran to its end lasted 50 control steps on the robot and 51 in
+# training (tests/test_deploy_equivalence.py caught it once the higher stair swing let steps run to the end).
+# 1e-4 is far above float32's rounding of such sums and far below any increment (0.016 at 2 Hz).
+_PHASE_END_TOL = 1.0e-4
 
 
 @by_identity
@@ -135,7 +141,7 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
     plane_acc = estimation.track_support_plane(gs.plane_acc, robot.foot_rp, stance, _pick(contact, stance), cfg, xp)
     tau_next = gs.tau + cfg.step_frequency * cfg.control_dt
     touchdown = _pick(contact, gs.swing) & (gs.tau > cfg.touchdown_min_phase)
-    reset = touchdown | (tau_next >= 1.0)
+    reset = touchdown | (tau_next >= 1.0 - _PHASE_END_TOL)
     new_swing = xp.where(reset, stance, gs.swing).astype(xp.int32)
     # the new swing leg lifts off from where it stands (left-equivalent coordinates)
     start_new = _pick(robot.toe, new_swing) * _pick(xp.asarray(_MIRROR_Y), new_swing)  # trajectory.mirror

@@ -108,3 +108,25 @@ def test_deploy_matches_jax_controller(name):
             err = np.abs(out[key] - r).max() / max(np.abs(r).max(), 1e-12)
             print(f"{name}[{b}] {key}: max |deploy - jax| / max |jax| = {err:.2e} over {T} steps, {resets} phase resets")
             assert err <= RTOL, (name, b, key, err)
+
+
+@pytest.mark.parametrize("task", ["stair", "slope"])
+def test_a_step_that_runs_to_its_end_lasts_as_many_control_steps_in_float32_as_in_float64(task):
+    """At 2.5 Hz fifty phase increments of 0.02 sum to 0.99999964 in float32 and 1.0000000000000004 in
+    float64: without gait's tolerance on the end of a step, the training controller's steps lasted 51 control
+    steps and the robot's 50."""
+    cfg = evaluation.control_config(task)
+    counts = []
+    for xp, dt in ((np, np.float64), (jnp, jnp.float32)):
+        z = lambda *shape: xp.zeros(shape, dt)
+        robot = state.RobotState(rpy=z(3), gyro=z(3), vel=z(3), q=z(2, 8), qd=z(2, 8),
+                                 spring=xp.asarray([0.0, -0.0159], dt),  # left swings in the air, right stands
+                                 toe=z(2, 3), foot_rp=z(2, 2))
+        gs = gait.init_gait(robot, xp)
+        gs = gs._replace(tau=xp.asarray(0.0, dt))
+        n = 0
+        while int(gs.swing) == 0 and n < 200:
+            gs = gait.update_phase(gs, robot, cfg, xp)
+            n += 1
+        counts.append(n)
+    assert counts[0] == counts[1] == round(1.0 / (cfg.step_frequency * cfg.control_dt) + 0.5 - 1e-9), counts
