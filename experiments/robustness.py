@@ -96,7 +96,8 @@ def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command
     """results.json, results.csv and robustness.png of `rows` under `out`."""
     common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows,
                                              "command": command})
-    common.write_csv(out / "results.csv", rows)
+    keys = list(dict.fromkeys(k for r in rows for k in r))  # merged runs may carry different metrics
+    common.write_csv(out / "results.csv", [{k: r.get(k) for k in keys} for r in rows])
     fig, ax = common.figure(figsize=(9, 4))
     labels = list(SHIFTS)
     groups = sorted({(r["policy"], r["terrain"], r["backend"]) for r in rows}, key=str)

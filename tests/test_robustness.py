@@ -26,7 +26,7 @@ def test_merge_into_replaces_only_the_policies_measured(tmp_path):
     mod = _module()
     old = _rows("slope", "slope:13", 0.5, mod) + _rows("stair", "stairs:0.4,0.085", 0.25, mod)
     (tmp_path / "results.json").write_text(json.dumps({"episodes": 16, "seconds": 20.0, "rows": old, "command": "first"}))
-    new = _rows("stair", "stairs:0.4,0.085", 1.0, mod)
+    new = [dict(r, settled_frac=0.9) for r in _rows("stair", "stairs:0.4,0.085", 1.0, mod)]  # a metric the old run lacks
     rows, command = mod._merged(tmp_path, new, ["stair"], 16, 20.0, "second")
     assert [r["walked_rate"] for r in rows if r["policy"] == "slope"] == [0.5] * len(mod.SHIFTS)
     assert [r["walked_rate"] for r in rows if r["policy"] == "stair"] == [1.0] * len(mod.SHIFTS)
@@ -34,6 +34,7 @@ def test_merge_into_replaces_only_the_policies_measured(tmp_path):
     mod._write(tmp_path, 16, 20.0, rows, command)
     again = json.loads((tmp_path / "results.json").read_text())
     assert again["rows"] == rows and (tmp_path / "robustness.png").stat().st_size > 0
+    assert "settled_frac" in (tmp_path / "results.csv").read_text().splitlines()[0]
     with pytest.raises(SystemExit) as e:  # another protocol does not merge
         mod._merged(tmp_path, new, ["stair"], 4, 5.0, "quick")
     assert e.value.code == 2
