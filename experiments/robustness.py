@@ -78,7 +78,6 @@ def main(argv=None) -> int:
     return 0
 
 
-
 def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, seconds: float, command: str):
     """The rows of folder/results.json with those of `tasks` replaced by `rows`; its command with this one
     appended. Exits (common.fail) if that run's episodes or seconds differ from this one's."""
