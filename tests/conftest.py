@@ -19,3 +19,28 @@ CACHE_DIR = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(REPO / ".jax_cach
 jax.config.update("jax_compilation_cache_dir", CACHE_DIR)
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+
+
+import importlib.util  # noqa: E402
+import sys  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def experiment_script():
+    """Load a script of experiments/ as a module: `experiment_script("targets")` is experiments/targets.py
+    (the scripts import their siblings, so experiments/ goes on sys.path first)."""
+
+    def load(name):
+        path = REPO / "experiments" / f"{name}.py"
+        if not path.is_file():
+            raise FileNotFoundError(f"no experiments script {path}")
+        if str(path.parent) not in sys.path:
+            sys.path.insert(0, str(path.parent))
+        spec = importlib.util.spec_from_file_location(f"{name}_exp", path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod
+
+    return load

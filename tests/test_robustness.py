@@ -1,29 +1,15 @@
 """experiments/robustness.py --merge-into: one policy's rows re-measured replace its old ones, the others stay."""
 
-import importlib.util
 import json
-import pathlib
-import sys
-
 import pytest
-
-SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "robustness.py"
-
-
-def _module():
-    spec = importlib.util.spec_from_file_location("robustness_exp", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(SCRIPT.parent))
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _rows(policy, terrain, rate, mod):
     return [{"policy": policy, "terrain": terrain, "backend": "mujoco", "dynamics": d, "walked_rate": rate} for d in mod.SHIFTS]
 
 
-def test_merge_into_replaces_only_the_policies_measured(tmp_path):
-    mod = _module()
+def test_merge_into_replaces_only_the_policies_measured(tmp_path, experiment_script):
+    mod = experiment_script("robustness")
     old = _rows("slope", "slope:13", 0.5, mod) + _rows("stair", "stairs:0.4,0.085", 0.25, mod)
     (tmp_path / "results.json").write_text(json.dumps({"episodes": 16, "seconds": 20.0, "rows": old, "command": "first"}))
     new = [dict(r, settled_frac=0.9) for r in _rows("stair", "stairs:0.4,0.085", 1.0, mod)]  # a metric the old run lacks

@@ -1,6 +1,5 @@
 """experiments/shift_sweep.py: success and distance against the size of a dynamics shift."""
 
-import importlib.util
 import json
 import pathlib
 import subprocess
@@ -14,7 +13,7 @@ def _run(*args):
     return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, cwd=REPO, timeout=600)
 
 
-def test_quick_sweep_of_two_policies_writes_the_points_and_the_report(tmp_path):
+def test_quick_sweep_of_two_policies_writes_the_points_and_the_report(tmp_path, experiment_script):
     out = tmp_path / "shift_sweep"
     p = _run("--quick", "--workers", "1", "--policies", "masked=slope,stair", "--out", str(out))
     assert p.returncode == 0, p.stderr[-2000:]
@@ -28,10 +27,7 @@ def test_quick_sweep_of_two_policies_writes_the_points_and_the_report(tmp_path):
         assert nominal["success_rate"] == 1.0 and nominal["distance_m_mean"] > 0.3  # 4 s at about 0.3 m/s
     assert (out / "shift_sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len((out / "results.csv").read_text().strip().splitlines()) == 1 + 2 * sum(len(v) for v in doc["values"].values())
-    spec = importlib.util.spec_from_file_location("shift_sweep_exp", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(SCRIPT.parent))
-    spec.loader.exec_module(mod)
+    mod = experiment_script("shift_sweep")
     text = mod.report(tmp_path)
     assert "| masked (mujoco) |" in text and "| stair (mujoco) |" in text and "shift_sweep.png" in text
     assert mod.report(tmp_path / "nowhere") == ""

@@ -1,6 +1,5 @@
 """experiments/targets.py: issue 15's targets table from the results folders and its own two rows."""
 
-import importlib.util
 import json
 import pathlib
 import subprocess
@@ -8,14 +7,6 @@ import sys
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "experiments" / "targets.py"
-
-
-def _module():
-    spec = importlib.util.spec_from_file_location("targets_exp", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(SCRIPT.parent))
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _limit(value, status="bracketed"):
@@ -39,8 +30,8 @@ def _folders(root):
         (root / name / "results.json").write_text(json.dumps(doc))
 
 
-def test_rows_judge_each_target_from_the_folders(tmp_path):
-    mod = _module()
+def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
+    mod = experiment_script("targets")
     _folders(tmp_path)
     band = {"success_rate": 1.0, "in_band_frac": 0.96, "in_roll_frac": 0.97, "in_pitch_frac": 1.0, "in_yaw_frac": 1.0,
             "in_height_frac": 0.99, "terrain": "flat"}
