@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 
 # pytest's exit code 5 (no tests collected) is a failure too.
 test: $(STAMP)
-	@$(PY) -m pytest -q tests --timeout=$(TEST_TIMEOUT); rc=$$?; \
+	@$(PY) -m pytest -q tests --timeout=$(TEST_TIMEOUT) --durations=25; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests (exit code 5): failing" >&2; fi; \
 	exit $$rc
 
