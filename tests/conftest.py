@@ -6,8 +6,12 @@
   accelerator a machine happens to have.
 """
 
+import importlib.util
 import os
 import pathlib
+import sys
+
+import pytest
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
@@ -19,12 +23,6 @@ CACHE_DIR = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(REPO / ".jax_cach
 jax.config.update("jax_compilation_cache_dir", CACHE_DIR)
 jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
 jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
-
-
-import importlib.util  # noqa: E402
-import sys  # noqa: E402
-
-import pytest  # noqa: E402
 
 
 @pytest.fixture

@@ -1,6 +1,7 @@
 """experiments/robustness.py --merge-into: one policy's rows re-measured replace its old ones, the others stay."""
 
 import json
+
 import pytest
 
 
