@@ -46,12 +46,24 @@ def main(argv=None) -> int:
     p.add_argument("--policies", default="slope,stair,command", help="comma list of slope, stair, command")
     p.add_argument("--merge-into", metavar="DIR", help="replace the rows of --policies in DIR's results (a full run of "
                    "the same episodes and seconds) with this run's, keep the others, and rewrite DIR")
+    p.add_argument("--merge-from", metavar="RUN_DIR", help="with --merge-into: measure nothing; take the rows of "
+                   "--policies from RUN_DIR's results.json (an earlier run, e.g. with --out elsewhere) instead")
     args = p.parse_args(argv)
     tasks = [t.strip() for t in args.policies.split(",") if t.strip()]
     bad = [t for t in tasks if t not in TERRAINS]
     if bad or not tasks:
         common.fail(f"--policies: unknown {bad or 'empty'}; expected a comma list of {', '.join(TERRAINS)}")
     episodes, seconds = (4, 5.0) if args.quick else (16, 20.0)
+    command = "python experiments/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    if args.merge_from:
+        if not args.merge_into:
+            common.fail("--merge-from needs --merge-into DIR (the results its rows replace)")
+        run = _run_rows(pathlib.Path(args.merge_from), tasks, episodes, seconds)
+        rows, command = _merged(pathlib.Path(args.merge_into), run["rows"], tasks, episodes, seconds,
+                                f"{run['command']} (from {args.merge_from})")
+        _write(pathlib.Path(args.merge_into), episodes, seconds, rows, command)
+        print(f"wrote {args.merge_into}")
+        return 0
     from mjx_digit import evaluation
 
     out = common.out_dir(args, NAME)
@@ -69,7 +81,6 @@ def main(argv=None) -> int:
                                                    backend=backend, ground=res.ground, walked_rate=float(walked[i].mean())))
                 print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(SHIFTS, walked)),
                       flush=True)
-    command = "python experiments/robustness.py " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.merge_into:
         rows, command = _merged(pathlib.Path(args.merge_into), rows, tasks, episodes, seconds, command.strip())
         out = pathlib.Path(args.merge_into)
@@ -89,6 +100,26 @@ def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, second
                     f"{episodes} x {seconds} s")
     kept = [r for r in old["rows"] if r["policy"] not in tasks]
     return kept + rows, f"{old['command']} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
+
+
+def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) -> dict:
+    """folder/results.json (a finished run) with its rows cut to those of `tasks`. Exits (common.fail) if the
+    file is missing or malformed, holds another protocol, or lacks a row of some task's terrains and shifts."""
+    import json
+
+    path = folder / "results.json"
+    try:
+        run = json.loads(path.read_text())
+        have = {(r["policy"], r["terrain"], r["dynamics"]) for r in run["rows"]}
+        protocol = (run["episodes"], run["seconds"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        common.fail(f"--merge-from: cannot read a robustness run from {path}: {e}")
+    if protocol != (episodes, seconds):
+        common.fail(f"--merge-from: {folder} holds {protocol[0]} x {protocol[1]} s episodes, expected {episodes} x {seconds} s")
+    missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have]
+    if missing:
+        common.fail(f"--merge-from: {path} lacks {len(missing)} row(s) of --policies, e.g. {missing[0]}")
+    return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks])
 
 
 def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command: str) -> None:

@@ -25,3 +25,28 @@ def test_merge_into_replaces_only_the_policies_measured(tmp_path, experiment_scr
     with pytest.raises(SystemExit) as e:  # another protocol does not merge
         mod._merged(tmp_path, new, ["stair"], 4, 5.0, "quick")
     assert e.value.code == 2
+
+
+def _full(policy, rate, mod):
+    return [r for ter in mod.TERRAINS[policy] for r in _rows(policy, ter, rate, mod)]
+
+
+def test_merge_from_takes_an_earlier_runs_rows_without_measuring(tmp_path, experiment_script, capsys):
+    mod = experiment_script("robustness")
+    into, run = tmp_path / "into", tmp_path / "run"
+    into.mkdir(), run.mkdir()
+    (into / "results.json").write_text(json.dumps(
+        {"episodes": 16, "seconds": 20.0, "rows": _full("slope", 0.5, mod) + _full("stair", 0.25, mod), "command": "first"}))
+    (run / "results.json").write_text(json.dumps(
+        {"episodes": 16, "seconds": 20.0, "rows": _full("slope", 0.9, mod) + _full("command", 0.1, mod), "command": "second"}))
+    assert mod.main(["--policies", "slope", "--merge-into", str(into), "--merge-from", str(run)]) == 0
+    merged = json.loads((into / "results.json").read_text())
+    by = {p: sorted({r["walked_rate"] for r in merged["rows"] if r["policy"] == p}) for p in ("slope", "stair", "command")}
+    assert by == {"slope": [0.9], "stair": [0.25], "command": []}  # the run's other policy is not taken
+    assert merged["command"].startswith("first ; second (from ") and (into / "robustness.png").stat().st_size > 0
+    for argv, word in ((["--policies", "stair", "--merge-into", str(into), "--merge-from", str(run)], "lacks"),
+                       (["--policies", "slope", "--merge-from", str(run)], "needs --merge-into"),
+                       (["--policies", "slope", "--merge-into", str(into), "--merge-from", str(tmp_path)], "cannot read")):
+        with pytest.raises(SystemExit) as e:
+            mod.main(argv)
+        assert e.value.code == 2 and word in capsys.readouterr().err
