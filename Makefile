@@ -4,6 +4,10 @@ PY           := $(VENV)/bin/python
 STAMP        := $(VENV)/.installed
 PYTHON3      ?= python3
 TEST_TIMEOUT ?= 900
+# The suite's processes (pytest-xdist; one test file stays on one process, so its module fixtures are built
+# once). Most tests are XLA compilation, which keeps one core busy (about 1.2 cores measured), so two
+# processes on the 2-core CI machine nearly halve the run; TEST_WORKERS=0 runs it in this process.
+TEST_WORKERS ?= 2
 # Extra arguments for the bench and the main job, e.g. `make bench-physics ARGS="--model humanoid 128"`.
 ARGS         ?=
 
@@ -21,7 +25,7 @@ $(STAMP): pyproject.toml
 
 # pytest's exit code 5 (no tests collected) is a failure too.
 test: $(STAMP)
-	@$(PY) -m pytest -q tests --timeout=$(TEST_TIMEOUT) --durations=25; rc=$$?; \
+	@$(PY) -m pytest -q tests --timeout=$(TEST_TIMEOUT) --durations=25 -n $(TEST_WORKERS) --dist loadfile; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests (exit code 5): failing" >&2; fi; \
 	exit $$rc
 
