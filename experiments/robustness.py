@@ -60,10 +60,12 @@ def main(argv=None) -> int:
             common.fail("--merge-from needs --merge-into DIR (the results its rows replace)")
         run = _run_rows(pathlib.Path(args.merge_from), tasks, episodes, seconds)
         rows, command = _merged(pathlib.Path(args.merge_into), run["rows"], tasks, episodes, seconds,
-                                f"{run['command']} (from {args.merge_from})")
+                                f"{run.get('command', 'an earlier run')} (from {args.merge_from})")
         _write(pathlib.Path(args.merge_into), episodes, seconds, rows, command)
         print(f"wrote {args.merge_into}")
         return 0
+    if args.merge_into:  # refuse a folder it cannot merge into before the measurement, not after it
+        _merged(pathlib.Path(args.merge_into), [], tasks, episodes, seconds, "")
     from mjx_digit import evaluation
 
     out = common.out_dir(args, NAME)
@@ -94,12 +96,16 @@ def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, second
     appended. Exits (common.fail) if that run's episodes or seconds differ from this one's."""
     import json
 
-    old = json.loads((folder / "results.json").read_text())
-    if (old["episodes"], old["seconds"]) != (episodes, seconds):
+    try:
+        old = json.loads((folder / "results.json").read_text())
+        old_rows, protocol = old["rows"], (old["episodes"], old["seconds"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        common.fail(f"--merge-into: cannot read a robustness run from {folder / 'results.json'}: {e}")
+    if protocol != (episodes, seconds):
         common.fail(f"--merge-into: {folder} holds {old['episodes']} x {old['seconds']} s episodes, this run "
                     f"{episodes} x {seconds} s")
-    kept = [r for r in old["rows"] if r["policy"] not in tasks]
-    return kept + rows, f"{old['command']} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
+    kept = [r for r in old_rows if r.get("policy") not in tasks]
+    return kept + rows, f"{old.get('command', 'an earlier run')} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
 
 
 def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) -> dict:

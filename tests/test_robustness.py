@@ -46,7 +46,18 @@ def test_merge_from_takes_an_earlier_runs_rows_without_measuring(tmp_path, exper
     assert merged["command"].startswith("first ; second (from ") and (into / "robustness.png").stat().st_size > 0
     for argv, word in ((["--policies", "stair", "--merge-into", str(into), "--merge-from", str(run)], "lacks"),
                        (["--policies", "slope", "--merge-from", str(run)], "needs --merge-into"),
-                       (["--policies", "slope", "--merge-into", str(into), "--merge-from", str(tmp_path)], "cannot read")):
+                       (["--policies", "slope", "--merge-into", str(into), "--merge-from", str(tmp_path)], "cannot read"),
+                       (["--policies", "slope", "--merge-into", str(tmp_path), "--merge-from", str(run)], "--merge-into: cannot read")):
         with pytest.raises(SystemExit) as e:
             mod.main(argv)
         assert e.value.code == 2 and word in capsys.readouterr().err
+
+
+def test_merge_into_a_folder_it_cannot_merge_is_refused_before_measuring(tmp_path, experiment_script, capsys, monkeypatch):
+    mod = experiment_script("robustness")
+    import mjx_digit.evaluation as evaluation
+
+    monkeypatch.setattr(evaluation, "run", lambda *a, **k: pytest.fail("measured before checking --merge-into"))
+    with pytest.raises(SystemExit) as e:
+        mod.main(["--policies", "command", "--merge-into", str(tmp_path)])
+    assert e.value.code == 2 and "--merge-into: cannot read" in capsys.readouterr().err
