@@ -93,39 +93,40 @@ def main(argv=None) -> int:
 
 def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, seconds: float, command: str):
     """The rows of folder/results.json with those of `tasks` replaced by `rows`; its command with this one
-    appended. Exits (common.fail) if that run's episodes or seconds differ from this one's."""
-    import json
-
-    try:
-        old = json.loads((folder / "results.json").read_text())
-        old_rows, protocol = old["rows"], (old["episodes"], old["seconds"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        common.fail(f"--merge-into: cannot read a robustness run from {folder / 'results.json'}: {e}")
-    if protocol != (episodes, seconds):
-        common.fail(f"--merge-into: {folder} holds {old['episodes']} x {old['seconds']} s episodes, this run "
-                    f"{episodes} x {seconds} s")
-    kept = [r for r in old_rows if r.get("policy") not in tasks]
+    appended. Exits (common.fail) if that run cannot be read or its episodes or seconds differ from this one's."""
+    old = _read_run(folder, "--merge-into", episodes, seconds)
+    kept = [r for r in old["rows"] if r["policy"] not in tasks]
     return kept + rows, f"{old.get('command', 'an earlier run')} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
 
 
 def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) -> dict:
     """folder/results.json (a finished run) with its rows cut to those of `tasks`. Exits (common.fail) if the
     file is missing or malformed, holds another protocol, or lacks a row of some task's terrains and shifts."""
+    run = _read_run(folder, "--merge-from", episodes, seconds)
+    have = {(r["policy"], r["terrain"], r["dynamics"]) for r in run["rows"]}
+    missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have]
+    if missing:
+        common.fail(f"--merge-from: {folder / 'results.json'} lacks {len(missing)} row(s) of --policies, e.g. {missing[0]}")
+    return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks])
+
+
+def _read_run(folder: pathlib.Path, flag: str, episodes: int, seconds: float) -> dict:
+    """folder/results.json of a robustness run, every row naming its policy, terrain and dynamics, measured
+    with `episodes` x `seconds`. Exits (common.fail, naming `flag`) otherwise."""
     import json
 
     path = folder / "results.json"
     try:
         run = json.loads(path.read_text())
-        have = {(r["policy"], r["terrain"], r["dynamics"]) for r in run["rows"]}
+        bad = [r for r in run["rows"] if not {"policy", "terrain", "dynamics"} <= set(r)]
+        if bad:
+            raise ValueError(f"a row without its policy, terrain or dynamics: {bad[0]}")
         protocol = (run["episodes"], run["seconds"])
     except (OSError, ValueError, KeyError, TypeError) as e:
-        common.fail(f"--merge-from: cannot read a robustness run from {path}: {e}")
+        common.fail(f"{flag}: cannot read a robustness run from {path}: {e}")
     if protocol != (episodes, seconds):
-        common.fail(f"--merge-from: {folder} holds {protocol[0]} x {protocol[1]} s episodes, expected {episodes} x {seconds} s")
-    missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have]
-    if missing:
-        common.fail(f"--merge-from: {path} lacks {len(missing)} row(s) of --policies, e.g. {missing[0]}")
-    return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks])
+        common.fail(f"{flag}: {folder} holds {protocol[0]} x {protocol[1]} s episodes, this run {episodes} x {seconds} s")
+    return run
 
 
 def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command: str) -> None:
