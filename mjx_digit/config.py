@@ -370,7 +370,9 @@ PRESETS: dict[str, dict[str, Any]] = {
 # brax's `ppo.train` / `ars.train`, plus `episode_seconds`. PPO's network: two hidden layers of 64 for the
 # policy (Section V-A's compact network), brax's value network. brax-ARS: a dense linear policy from zero
 # on the paper's task-space observation and action (the walk controller), "default" at brax's own
-# settings, "full" at our ARS batch (1 024 rollouts per iteration: 512 directions, antithetic).
+# settings, "full" at our ARS batch (1 024 rollouts per iteration: 512 directions, antithetic). PPO's
+# "smoke" (the tests, CPU) evaluates once, at the end: with num_evals > 1 brax also evaluates the initial
+# policy, and XLA compiles its evaluation unroll a second time for it (~85 s of a ~390 s CPU run).
 ALGOS = ("ars", "ppo", "brax-ars")
 BASELINE_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "ppo": {
@@ -383,7 +385,7 @@ BASELINE_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
                  "num_resets_per_eval": 1},
         "smoke": {"num_timesteps": 1_600, "num_envs": 8, "batch_size": 8, "num_minibatches": 2, "unroll_length": 5,
                   "num_updates_per_batch": 1, "learning_rate": 3e-4, "entropy_cost": 1e-2, "discounting": 0.97,
-                  "reward_scaling": 0.1, "num_evals": 2, "num_eval_envs": 8, "normalize_observations": True,
+                  "reward_scaling": 0.1, "num_evals": 1, "num_eval_envs": 8, "normalize_observations": True,
                   "episode_seconds": 0.4},
     },
     "brax-ars": {
