@@ -103,10 +103,13 @@ pushes: $(STAMP)
 robustness: $(STAMP)
 	$(PY) experiments/robustness.py $(EXP_ARGS)
 # issue 15's targets table (native only): measures the torso bands and pushes, reads limits/, cot/, robustness/
+# and, beside it, where on a stair's tread pi_stair's pelvis leaves the height band (stair_bands.py)
 targets: $(STAMP)
 	$(PY) experiments/targets.py --workers $(WORKERS) $(ARGS)
+	$(PY) experiments/stair_bands.py --workers $(WORKERS)
 targets-quick: $(STAMP)
 	$(PY) experiments/targets.py --quick --workers $(WORKERS) $(ARGS)
+	$(PY) experiments/stair_bands.py --quick --workers $(WORKERS)
 # issue 15: success and distance against the size of a dynamics shift (mass, friction, delay); the mask
 # claim with ARGS="--policies masked=PATH,dense=PATH"
 shift-sweep: $(STAMP)

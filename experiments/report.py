@@ -4,7 +4,8 @@
     make report                             # runs every experiment (GPU: minutes), then this
     make report-quick                       # the CPU variants, then this
 
-Each experiment module (sweeps.py, limits.py, pushes.py, robustness.py, baselines.py) renders its own section from its results
+Each experiment module (sweeps.py, limits.py, pushes.py, robustness.py, shift_sweep.py, targets.py,
+stair_bands.py, baselines.py) renders its own section from its results
 folder (the full run's if present, else the quick one's); this script puts them in the paper's order
 under a header that says where the numbers come from. The report is written atomically.
 """
@@ -26,6 +27,7 @@ import limits  # noqa: E402
 import pushes  # noqa: E402
 import robustness  # noqa: E402
 import shift_sweep  # noqa: E402
+import stair_bands  # noqa: E402
 import sweeps  # noqa: E402
 import targets  # noqa: E402
 
@@ -80,7 +82,7 @@ def _videos(root: pathlib.Path) -> str:
 
 def build(root: pathlib.Path) -> str:
     parts = [HEADER, _provenance(root)]
-    for section in (sweeps.report, limits.report, pushes.report, robustness.report, shift_sweep.report, targets.report, baselines.report, _videos):
+    for section in (sweeps.report, limits.report, pushes.report, robustness.report, shift_sweep.report, targets.report, stair_bands.report, baselines.report, _videos):
         try:
             parts.append(section(root))
         except (OSError, KeyError, ValueError, json.JSONDecodeError) as error:
