@@ -60,12 +60,12 @@ def main(argv=None) -> int:
             common.fail("--merge-from needs --merge-into DIR (the results its rows replace)")
         run = _run_rows(pathlib.Path(args.merge_from), tasks, episodes, seconds)
         rows, command = _merged(pathlib.Path(args.merge_into), run["rows"], tasks, episodes, seconds,
-                                f"{run.get('command', 'an earlier run')} (from {args.merge_from})")
+                                f"{run['command']} (from {args.merge_from})")
         _write(pathlib.Path(args.merge_into), episodes, seconds, rows, command)
         print(f"wrote {args.merge_into}")
         return 0
     if args.merge_into:  # refuse a folder it cannot merge into before the measurement, not after it
-        _merged(pathlib.Path(args.merge_into), [], tasks, episodes, seconds, "")
+        _read_run(pathlib.Path(args.merge_into), "--merge-into", episodes, seconds)
     from mjx_digit import evaluation
 
     out = common.out_dir(args, NAME)
@@ -96,7 +96,7 @@ def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, second
     appended. Exits (common.fail) if that run cannot be read or its episodes or seconds differ from this one's."""
     old = _read_run(folder, "--merge-into", episodes, seconds)
     kept = [r for r in old["rows"] if r["policy"] not in tasks]
-    return kept + rows, f"{old.get('command', 'an earlier run')} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
+    return kept + rows, f"{old['command']} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
 
 
 def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) -> dict:
@@ -112,7 +112,8 @@ def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) 
 
 def _read_run(folder: pathlib.Path, flag: str, episodes: int, seconds: float) -> dict:
     """folder/results.json of a robustness run, every row naming its policy, terrain and dynamics, measured
-    with `episodes` x `seconds`. Exits (common.fail, naming `flag`) otherwise."""
+    with `episodes` x `seconds` (its `command` "an earlier run" where it names none). Exits (common.fail,
+    naming `flag`) otherwise."""
     import json
 
     path = folder / "results.json"
@@ -126,6 +127,7 @@ def _read_run(folder: pathlib.Path, flag: str, episodes: int, seconds: float) ->
         common.fail(f"{flag}: cannot read a robustness run from {path}: {e}")
     if protocol != (episodes, seconds):
         common.fail(f"{flag}: {folder} holds {protocol[0]} x {protocol[1]} s episodes, this run {episodes} x {seconds} s")
+    run.setdefault("command", "an earlier run")
     return run
 
 

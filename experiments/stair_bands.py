@@ -53,13 +53,14 @@ def tread_profile(x, height_err, live, start: float, length: float, band: float,
     where = np.clip((s[on] % length) / length, 0.0, np.nextafter(1.0, 0.0))
     idx = (where * bins).astype(int)
     inside = np.abs(err) <= band
+    inside_on, err_on = inside[on], err[on]
     rows = []
     for b in range(bins):
         m = idx == b
         n = int(m.sum())
         rows.append({"from": b / bins, "to": (b + 1) / bins, "steps": n,
-                     "in_height_frac": float(inside[on][m].mean()) if n else None,
-                     "height_err_mean_m": float(err[on][m].mean()) if n else None})
+                     "in_height_frac": float(inside_on[m].mean()) if n else None,
+                     "height_err_mean_m": float(err_on[m].mean()) if n else None})
     return {"live_steps": int(live.sum()), "before_stairs_frac": float((~on).mean()) if len(on) else None,
             "in_height_before_stairs": float(inside[~on].mean()) if (~on).any() else None,
             "in_height_on_stairs": float(inside[on].mean()) if on.any() else None, "bins": rows}
