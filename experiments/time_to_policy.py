@@ -114,6 +114,7 @@ def main(argv=None) -> int:
     cold, total = launch(args, work / "cold", cache, work / "snaps_cold")
     result["cold_total_s"] = round(total, 1)
     result["cold_export_times"] = [[round(e, 1), it] for e, it, _ in cold]
+    save(result, args.out)  # each stage's figures as they arrive: a call cut short still returns them
     if args.snapshots:
         write_snapshots(args.snapshots, cold, work / "snaps_cold" / "train.log")
     if args.no_eval:
@@ -127,10 +128,12 @@ def main(argv=None) -> int:
             first = (elapsed, iteration, path)
             break
     result["cold_exports"] = evaluated
+    result["time_to_policy_cold_s"] = None if first is None else round(first[0], 1)
+    save(result, args.out)
     # the task's hand-tuned start on the same episodes: a first export that passes where the start already
     # does measures start-up and compilation, not learning
     result["start_survival"] = survival(f"hand-tuned-{args.task}", args)
-    result["time_to_policy_cold_s"] = None if first is None else round(first[0], 1)
+    save(result, args.out)
     if first is not None and not args.no_warm:
         # the same configuration, stopped at the iteration to compare (--iterations does not enter the
         # compiled graph, so the cache still serves it)
@@ -148,13 +151,17 @@ def main(argv=None) -> int:
     return finish(result, args.out)
 
 
-def finish(result: dict, out: pathlib.Path | None) -> int:
-    text = json.dumps(result)
-    print(text)
+def save(result: dict, out: pathlib.Path | None) -> None:
+    """Write the figures so far to `out` (atomically; nothing without --out)."""
     if out:
         tmp = out.with_suffix(".tmp")
-        tmp.write_text(text + "\n")
+        tmp.write_text(json.dumps(result) + "\n")
         os.replace(tmp, out)
+
+
+def finish(result: dict, out: pathlib.Path | None) -> int:
+    print(json.dumps(result))
+    save(result, out)
     return 0
 
 
