@@ -53,16 +53,25 @@ case "$stage" in
     # are written, so a call cut short still
     # returns them. GATE=1: each training ends with the sim-to-sim gate (train --gate, NAME_gate.json; about 1-2 min more);
     # Dynamics randomisation is on (train's default); RANDOMIZE=0 turns it off for every run (issue 15).
+    # A training can span calls: every call also returns train_state.tar.gz (each run directory without its
+    # TensorBoard files: config, metrics, checkpoints, policy; well under 1 MB), replaced atomically as it
+    # is written. RESUME=FILE (that archive, carried into the next call, e.g. as runs/train_state.tar.gz with
+    # carry [".whl", "runs/train_state.tar.gz"]) unpacks it and continues every run found in it
+    # (train --resume; MINUTES is then each call's budget), so a machine taken back mid-call loses one
+    # short call, not the whole training.
     specs=${*:2}
     [ "$stage" = train-all ] && specs="slope stair command"
     [ -n "$specs" ] || { echo "usage: gpu_session.sh train slope|stair|command[@SEED] [...]" >&2; exit 2; }
     set -- $specs
     per_run=$([ "${GATE:-0}" = 1 ] && echo 3 || echo 2)
-    archive=$([ $(( $# * per_run + 2 )) -gt 8 ] && echo 1 || echo 0)  # + card.txt and eval.jsonl
+    archive=$([ $(( $# * per_run + 3 )) -gt 8 ] && echo 1 || echo 0)  # + card.txt, eval.jsonl, train_state.tar.gz
     mem_fraction=$(awk -v n=$# 'BEGIN { f = 0.9 / n; print (f > 0.75 ? 0.75 : f) }')
     # a fresh directory per call: a second call on a still-warm machine must not find the first one's runs
     runs=${RUNS:-$(mktemp -d /tmp/runs.XXXXXX)}
     mkdir -p "$runs"
+    if [ -n "${RESUME:-}" ]; then
+      tar xzf "$RESUME" -C "$runs" || { echo "gpu_session.sh: RESUME=$RESUME is not a train_state.tar.gz" >&2; exit 2; }
+    fi
     # RUN = TASK[+dense][+rand|+fixed][+wide][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
     # without dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of
     # session 12's runs), +wide on our wider terrain set (train --terrain-set wide; evaluated on both sets),
@@ -97,6 +106,11 @@ case "$stage" in
       if [ -n "$files" ]; then
         tar czf "$OUT/.train_runs.tar.gz" -C "$runs" $files && mv "$OUT/.train_runs.tar.gz" "$OUT/train_runs.tar.gz"
       fi
+      dirs=""
+      for spec in $specs; do name=$(name_of "$spec"); [ -f "$runs/$name/config.json" ] && dirs="$dirs $name"; done
+      if [ -n "$dirs" ]; then
+        tar czf "$OUT/.train_state.tar.gz" --exclude=tensorboard -C "$runs" $dirs && mv "$OUT/.train_state.tar.gz" "$OUT/train_state.tar.gz"
+      fi
     }
     for spec in $specs; do
       name=$(name_of "$spec")
@@ -104,7 +118,7 @@ case "$stage" in
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(init_of "$spec") \
-        --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
+        $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
       sleep 10
@@ -147,7 +161,7 @@ case "$stage" in
     for name in slope_a slope_b; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.45 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task slope \
         --seed 0 --preset "${PRESET:-full}" --iterations "${ITERATIONS:-3}" --checkpoint-every 5 \
-        --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
+        $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
     wait
     date -u | tee -a "$OUT/card.txt"

@@ -59,10 +59,14 @@ def _config_record(cfg: ARSConfig, M0: np.ndarray, mask: np.ndarray,
 
 
 def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -> None:
-    """A resumed run must use the configuration it was started with (``iterations`` may grow)."""
+    """A resumed run must use the configuration it was started with (``iterations`` may grow; the ``--init``
+    policy is the same file by its sha256 wherever it now lies: a run carried to another machine resumes)."""
     saved, current = json.loads(json.dumps(saved)), json.loads(json.dumps(current))
-    saved["ars"].pop("iterations", None)
-    current["ars"].pop("iterations", None)
+    for record in (saved, current):
+        record["ars"].pop("iterations", None)
+        init = record.get("run", {}).get("init")
+        if isinstance(init, dict):
+            init.pop("policy", None)
     if saved != current:
         diff = sorted(key for key in set(saved["ars"]) | set(current["ars"])
                       if saved["ars"].get(key) != current["ars"].get(key))

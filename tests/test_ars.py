@@ -351,6 +351,25 @@ def test_run_training_writes_the_run(tmp_path):
                      run_info={"task": "toy"})
 
 
+def test_a_run_carried_to_another_directory_resumes_and_a_changed_init_policy_is_refused(tmp_path):
+    """gpu_session.sh's RESUME: a run directory unpacked elsewhere, its --init policy at another path (the
+    next machine's checkout), continues; an --init file with other contents is another run."""
+    import shutil
+
+    half = dataclasses.replace(TOY_CFG, iterations=4)
+    info = lambda path, digest: {"task": "toy", "init": {"policy": path, "sha256": digest}}  # noqa: E731
+    run_training(half, toy_rollout, M0, MASK, str(tmp_path / "a"), run_info=info("/machine1/slope.npz", "ab"))
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    carried = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path / "b"), resume=True,
+                           run_info=info("/machine2/slope.npz", "ab"))
+    whole = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path / "c"), run_info=info("/machine1/slope.npz", "ab"))
+    assert int(carried.iteration) == TOY_CFG.iterations
+    np.testing.assert_array_equal(carried.M, whole.M)  # the carried run ends where an uninterrupted one does
+    with pytest.raises(RunDirError, match=r"differs in \['run'\]"):
+        run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path / "a"), resume=True,
+                     run_info=info("/machine1/slope.npz", "cd"))
+
+
 def test_resume_refuses_a_checkpoint_of_another_state(tmp_path):
     """A checkpoint whose tree is not this trainer's ARSState (an older version's, say) is named, not
     restored into garbage."""
