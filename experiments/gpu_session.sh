@@ -161,7 +161,7 @@ case "$stage" in
     for name in slope_a slope_b; do
       XLA_PYTHON_CLIENT_MEM_FRACTION=0.45 PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train --task slope \
         --seed 0 --preset "${PRESET:-full}" --iterations "${ITERATIONS:-3}" --checkpoint-every 5 \
-        $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
+        --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
     done
     wait
     date -u | tee -a "$OUT/card.txt"
