@@ -58,8 +58,8 @@ case "$stage" in
     # is written. RESUME=FILE (that archive, carried into the next call, e.g. as runs/train_state.tar.gz with
     # carry [".whl", "runs/train_state.tar.gz"]) unpacks it and continues every run found in it
     # (train --resume; MINUTES is then each call's budget), so a machine taken back mid-call loses one
-    # short call, not the whole training (each call compiles again: the chained call misses the persistent
-    # compilation cache, BENCHMARKS.md "The box ground").
+    # short call, not the whole training (each call compiles again: the compilation cache does not travel with the
+    # state yet, BENCHMARKS.md "The box ground").
     specs=${*:2}
     [ "$stage" = train-all ] && specs="slope stair command"
     [ -n "$specs" ] || { echo "usage: gpu_session.sh train slope|stair|command[@SEED] [...]" >&2; exit 2; }

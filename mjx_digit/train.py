@@ -97,6 +97,10 @@ def enable_compilation_cache(path: str | None) -> str | None:
     path = os.path.abspath(os.path.expanduser(path))
     os.makedirs(path, exist_ok=True)
     jax.config.update("jax_compilation_cache_dir", path)
+    # XLA's own caches (the GPU autotune cache) would live under `path`, and their directory is part of the
+    # compile options, so of every entry's key: a cache moved or unpacked elsewhere (a training chained over
+    # device calls) would never hit. Off, the key does not depend on where the cache lies.
+    jax.config.update("jax_persistent_cache_enable_xla_caches", "none")
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     return path
