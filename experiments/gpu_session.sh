@@ -58,20 +58,26 @@ case "$stage" in
     # is written. RESUME=FILE (that archive, carried into the next call, e.g. as runs/train_state.tar.gz with
     # carry [".whl", "runs/train_state.tar.gz"]) unpacks it and continues every run found in it
     # (train --resume; MINUTES is then each call's budget), so a machine taken back mid-call loses one
-    # short call, not the whole training (each call compiles again: the compilation cache does not travel with the
-    # state yet, BENCHMARKS.md "The box ground").
+    # short call, not the whole training. The trainings share one JAX compilation cache, returned once they
+    # end as compile_cache.tar.gz (a file of its own: were it too large to come back, the state still
+    # would); RESUME_CACHE=FILE (carried like RESUME) unpacks it, and the next call on the same kind of card
+    # loads the compiled iteration instead of compiling it (BENCHMARKS.md "The box ground").
     specs=${*:2}
     [ "$stage" = train-all ] && specs="slope stair command"
     [ -n "$specs" ] || { echo "usage: gpu_session.sh train slope|stair|command[@SEED] [...]" >&2; exit 2; }
     set -- $specs
     per_run=$([ "${GATE:-0}" = 1 ] && echo 3 || echo 2)
-    archive=$([ $(( $# * per_run + 3 )) -gt 8 ] && echo 1 || echo 0)  # + card.txt, eval.jsonl, train_state.tar.gz
+    archive=$([ $(( $# * per_run + 4 )) -gt 8 ] && echo 1 || echo 0)  # + card.txt, eval.jsonl, train_state, compile_cache
     mem_fraction=$(awk -v n=$# 'BEGIN { f = 0.9 / n; print (f > 0.75 ? 0.75 : f) }')
     # a fresh directory per call: a second call on a still-warm machine must not find the first one's runs
     runs=${RUNS:-$(mktemp -d /tmp/runs.XXXXXX)}
     mkdir -p "$runs"
     if [ -n "${RESUME:-}" ]; then
       tar xzf "$RESUME" -C "$runs" || { echo "gpu_session.sh: RESUME=$RESUME is not a train_state.tar.gz" >&2; exit 2; }
+    fi
+    mkdir -p "$runs/jax_cache"
+    if [ -n "${RESUME_CACHE:-}" ]; then
+      tar xzf "$RESUME_CACHE" -C "$runs/jax_cache" || { echo "gpu_session.sh: RESUME_CACHE=$RESUME_CACHE is not a compile_cache.tar.gz" >&2; exit 2; }
     fi
     # RUN = TASK[+dense][+rand|+fixed][+wide][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
     # without dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of
@@ -119,13 +125,15 @@ case "$stage" in
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(init_of "$spec") \
-        $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" > "$runs/$name.log" 2>&1 &
+        --compile-cache "$runs/jax_cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
+        > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
       sleep 10
       copy_out
     done
     wait
+    tar czf "$OUT/.compile_cache.tar.gz" -C "$runs/jax_cache" . && mv "$OUT/.compile_cache.tar.gz" "$OUT/compile_cache.tar.gz"
     echo "trainings ended $(date -u)" | tee -a "$OUT/card.txt"  # with the start above: the processes' wall-clock
     copy_out
     for spec in $specs; do
