@@ -75,9 +75,12 @@ case "$stage" in
     if [ -n "${RESUME:-}" ]; then
       tar xzf "$RESUME" -C "$runs" || { echo "gpu_session.sh: RESUME=$RESUME is not a train_state.tar.gz" >&2; exit 2; }
     fi
-    mkdir -p "$runs/jax_cache"
+    # the trainer's own default cache (a later call on a still-warm machine finds it, as before), filled
+    # from RESUME_CACHE on a fresh one
+    cache=${MJX_DIGIT_COMPILE_CACHE:-$HOME/.cache/mjx_digit/jax}
+    mkdir -p "$cache"
     if [ -n "${RESUME_CACHE:-}" ]; then
-      tar xzf "$RESUME_CACHE" -C "$runs/jax_cache" || { echo "gpu_session.sh: RESUME_CACHE=$RESUME_CACHE is not a compile_cache.tar.gz" >&2; exit 2; }
+      tar xzf "$RESUME_CACHE" -C "$cache" || { echo "gpu_session.sh: RESUME_CACHE=$RESUME_CACHE is not a compile_cache.tar.gz" >&2; exit 2; }
     fi
     # RUN = TASK[+dense][+rand|+fixed][+wide][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
     # without dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of
@@ -125,7 +128,7 @@ case "$stage" in
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(init_of "$spec") \
-        --compile-cache "$runs/jax_cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
+        --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do
@@ -133,7 +136,7 @@ case "$stage" in
       copy_out
     done
     wait
-    tar czf "$OUT/.compile_cache.tar.gz" -C "$runs/jax_cache" . && mv "$OUT/.compile_cache.tar.gz" "$OUT/compile_cache.tar.gz"
+    tar czf "$OUT/.compile_cache.tar.gz" -C "$cache" . && mv "$OUT/.compile_cache.tar.gz" "$OUT/compile_cache.tar.gz"
     echo "trainings ended $(date -u)" | tee -a "$OUT/card.txt"  # with the start above: the processes' wall-clock
     copy_out
     for spec in $specs; do
