@@ -8,6 +8,11 @@ TEST_TIMEOUT ?= 900
 # once). Most tests are XLA compilation, which keeps one core busy (about 1.2 cores measured), so two
 # processes on the 2-core CI machine nearly halve the run; TEST_WORKERS=0 runs it in this process.
 TEST_WORKERS ?= 2
+# XLA's LLVM back end without its optimisation passes, for the tests only: the suite is mostly XLA compiling
+# MJX episodes once each, and the passes cost more there than the slower code they save (BENCHMARKS.md,
+# "The test suite's compile time": 822 -> 767 s for three compile-heavy files). Where the installed XLA does
+# not know these flags the suite runs without them (and says so). TEST_XLA_FLAGS= : XLA's defaults.
+TEST_XLA_FLAGS ?= --xla_backend_optimization_level=0 --xla_llvm_disable_expensive_passes=true
 # Extra arguments for the bench and the main job, e.g. `make bench-physics ARGS="--model humanoid 128"`.
 ARGS         ?=
 
@@ -25,7 +30,10 @@ $(STAMP): pyproject.toml
 
 # pytest's exit code 5 (no tests collected) is a failure too.
 test: $(STAMP)
-	@$(PY) -m pytest -q tests --timeout=$(TEST_TIMEOUT) --durations=25 -n $(TEST_WORKERS) --dist loadfile; rc=$$?; \
+	@flags="$(TEST_XLA_FLAGS)"; \
+	if [ -n "$$flags" ] && ! XLA_FLAGS="$${XLA_FLAGS:-} $$flags" $(PY) -c 'import jax.numpy as j; j.zeros(1).block_until_ready()' >/dev/null 2>&1; then \
+	  echo "make test: this XLA refuses TEST_XLA_FLAGS ($$flags); running the tests without them" >&2; flags=; fi; \
+	XLA_FLAGS="$${XLA_FLAGS:-} $$flags" $(PY) -m pytest -q tests --timeout=$(TEST_TIMEOUT) --durations=25 -n $(TEST_WORKERS) --dist loadfile; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests (exit code 5): failing" >&2; fi; \
 	exit $$rc
 

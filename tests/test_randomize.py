@@ -37,25 +37,21 @@ def test_draws_stay_in_their_ranges_and_differ_per_member():
 
 
 def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
-    env = E.Env("slope", env=EnvConfig(episode_seconds=0.4), ground="boxes")
-    mx = model.put_mjx(env.mj_model())
-    M = jnp.asarray(policy.hand_tuned("slope", env.ctrl))
-    offset = jnp.asarray(policy.action_offset("slope", env.ctrl, env.env.terrain_speed))
-    zeros, ones = jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM)
-    ter = terrain.Terrain(*(jnp.asarray(a) for a in terrain.parse_spec("slope:5")))
-    key = jax.random.PRNGKey(2)
-    plain = jax.jit(lambda k: E.episode(env, mx, M, zeros, ones, offset, k, ter))(key)
-    with_dyn = jax.jit(lambda k, d: E.episode(env, mx, M, zeros, ones, offset, k, ter, dyn=d))
-    same = with_dyn(key, E.nominal_dynamics(mx))
-    # the same episode to float32 rounding: the two programs compile (fuse) differently, and since the slope
-    # task's landing on the support plane (a tan in the step) they differ in the last bit of a sum (1e-7)
-    for a, b in zip(jax.tree_util.tree_leaves(plain), jax.tree_util.tree_leaves(same)):
-        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-6, atol=1e-6)
-    drawn = jax.tree_util.tree_map(lambda x: x[0], randomize.sample(jax.random.PRNGKey(3), 1, CFG, mx.nbody, mx.nv,
-                                                                    E.OBS_SCALE_PRIOR))
-    other = with_dyn(key, drawn)
-    assert not np.asarray(other.nan) and float(other.metrics.work_abs) != float(plain.metrics.work_abs)
-    assert float(other.obs_sumsq.sum()) != float(plain.obs_sumsq.sum())  # the policy saw noisy observations
+    """In MJX, pi_command on flat ground for 2 s: the episode under the nominal draw (randomize.from_spec(""),
+    applied to the model through the dynamics path of env.episode) is the episode without dynamics, to float32
+    rounding (the two programs compile and fuse differently); a shifted draw beside it (heavier, noisy
+    observations) changes the episode. Two members each, the shape test_actuator's and the dynamics-shift
+    test's runs compile, so the dynamics program is compiled once for the suite."""
+    from mjx_digit import evaluation
+
+    pol = "experiments/policies/command.npz"
+    plain = evaluation.run(pol, [evaluation.Scenario(), evaluation.Scenario()], 1, 2.0, backend="mjx")
+    drawn = evaluation.run(pol, [evaluation.Scenario(dynamics="nominal"), evaluation.Scenario(dynamics="mass=1.1,obs_noise=1")],
+                           1, 2.0, backend="mjx")
+    assert (plain.episodes["success"] == 1).all() and (plain.episodes["distance_m"] > 0.3).all(), plain.episodes
+    for k in ("distance_m", "cot", "steps"):  # member 0 of each: the same episode (same key, terrain, command)
+        np.testing.assert_allclose(drawn.episodes[k][0], plain.episodes[k][0], rtol=1e-5, atol=1e-5, err_msg=k)
+    assert not np.isclose(drawn.episodes["cot"][1], plain.episodes["cot"][1], rtol=1e-4)  # the shifted draw acts
 
 
 def test_randomised_training_rollouts_survive_without_recompiling():
