@@ -1,13 +1,11 @@
 """Dynamics randomisation (randomize.py): the nominal draw changes nothing, draws stay in their ranges
 and differ per member, and randomised training rollouts run without recompiling."""
 
-import dataclasses
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_digit import env as E, model, policy, randomize, terrain
+from mjx_digit import env as E, model, policy, randomize
 from mjx_digit.config import EnvConfig, RandomizationConfig
 
 CFG = RandomizationConfig(enabled=True)
@@ -49,8 +47,8 @@ def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
     drawn = evaluation.run(pol, [evaluation.Scenario(dynamics="nominal"), evaluation.Scenario(dynamics="mass=1.1,obs_noise=1")],
                            1, 2.0, backend="mjx")
     assert (plain.episodes["success"] == 1).all() and (plain.episodes["distance_m"] > 0.3).all(), plain.episodes
-    for k in ("distance_m", "cot", "steps"):  # member 0 of each: the same episode (same key, terrain, command)
-        np.testing.assert_allclose(drawn.episodes[k][0], plain.episodes[k][0], rtol=1e-5, atol=1e-5, err_msg=k)
+    for k, v in plain.episodes.items():  # member 0 of each: the same episode (same key, terrain, command)
+        np.testing.assert_allclose(drawn.episodes[k][0], v[0], rtol=1e-5, atol=1e-5, equal_nan=True, err_msg=k)
     assert not np.isclose(drawn.episodes["cot"][1], plain.episodes["cot"][1], rtol=1e-4)  # the shifted draw acts
 
 
