@@ -37,19 +37,21 @@ def test_draws_stay_in_their_ranges_and_differ_per_member():
 def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
     """In MJX, pi_command on flat ground for 2 s: the episode under the nominal draw (randomize.from_spec(""),
     applied to the model through the dynamics path of env.episode) is the episode without dynamics, to float32
-    rounding (the two programs compile and fuse differently); a shifted draw beside it (heavier, noisy
-    observations) changes the episode. Two members each, the shape test_actuator's and the dynamics-shift
+    rounding (the two programs compile and fuse differently); a draw beside it that adds only observation
+    noise changes the episode (the policy saw noisy observations). Two members each, the shape test_actuator's and the dynamics-shift
     test's runs compile, so the dynamics program is compiled once for the suite."""
     from mjx_digit import evaluation
 
     pol = "experiments/policies/command.npz"
     plain = evaluation.run(pol, [evaluation.Scenario(), evaluation.Scenario()], 1, 2.0, backend="mjx")
-    drawn = evaluation.run(pol, [evaluation.Scenario(dynamics="nominal"), evaluation.Scenario(dynamics="mass=1.1,obs_noise=1")],
+    drawn = evaluation.run(pol, [evaluation.Scenario(dynamics="nominal"), evaluation.Scenario(dynamics="obs_noise=1")],
                            1, 2.0, backend="mjx")
     assert (plain.episodes["success"] == 1).all() and (plain.episodes["distance_m"] > 0.3).all(), plain.episodes
     for k, v in plain.episodes.items():  # member 0 of each: the same episode (same key, terrain, command)
-        np.testing.assert_allclose(drawn.episodes[k][0], v[0], rtol=1e-5, atol=1e-5, equal_nan=True, err_msg=k)
-    assert not np.isclose(drawn.episodes["cot"][1], plain.episodes["cot"][1], rtol=1e-4)  # the shifted draw acts
+        np.testing.assert_allclose(drawn.episodes[k][0], v[0], rtol=1e-6, atol=1e-6, equal_nan=True, err_msg=k)
+    # the noise acts: the second member's episode is another one
+    assert not np.isclose(drawn.episodes["cot"][1], plain.episodes["cot"][1], rtol=1e-4)
+    assert drawn.episodes["distance_m"][1] != plain.episodes["distance_m"][1]
 
 
 def test_randomised_training_rollouts_survive_without_recompiling():
