@@ -24,7 +24,7 @@ import numpy as np
 
 import jax
 
-from mjx_digit import disturbance, evaluation, export, randomize, terrain
+from mjx_digit import cli_args, disturbance, evaluation, export, randomize, terrain
 from mjx_digit.evaluation import BACKENDS, POLICIES, checked_policy, load_policy  # noqa: F401 (the CLI's API)
 from mjx_digit.model import GROUNDS
 
@@ -35,10 +35,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--robot-limits", action="store_true",
                    help="native only: the controller clips the command to the trained range and limits how fast "
                         "the command policy's speeds change, as deploy.Controller does on the robot")
-    p.add_argument("--episodes", type=_positive_int, default=8)
+    p.add_argument("--episodes", type=cli_args.positive_int, default=8)
     p.add_argument("--backend", default="mjx", choices=BACKENDS)
     p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
-    p.add_argument("--workers", type=_positive_int, default=1, help="native backend: episodes on this many processes")
+    p.add_argument("--workers", type=cli_args.positive_int, default=1, help="native backend: episodes on this many processes")
     p.add_argument("--json", action="store_true", help="print one JSON object (and nothing else) on stdout")
     return p
 
@@ -48,16 +48,16 @@ def add_episode_options(p: argparse.ArgumentParser) -> None:
     `python -m mjx_digit.render`."""
     p.add_argument("--policy", default="stand", type=_policy, help=f"{', '.join(POLICIES)} or PATH.npz")
     p.add_argument("--terrain", default="flat", type=_terrain, help="terrain spec (see above)")
-    p.add_argument("--seconds", type=_positive, default=10.0)
+    p.add_argument("--seconds", type=cli_args.positive, default=10.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise", type=float, default=0.02, help="initial joint noise (rad, uniform +-)")
-    p.add_argument("--speed", type=_finite, default=None,
+    p.add_argument("--speed", type=cli_args.finite, default=None,
                    help=f"commanded forward speed v_x^d (m/s); default {evaluation.COMMAND_SPEED} for command policies, "
                         "the training target 0.2 for terrain policies")
-    p.add_argument("--lateral", type=_finite, default=0.0, help="commanded lateral speed v_y^d (m/s)")
-    p.add_argument("--heading-deg", type=_finite, default=0.0, help="commanded heading phi^d (deg)")
-    p.add_argument("--yaw-rate-deg", type=_finite, default=0.0, help="the commanded heading turns at this rate (deg/s)")
-    p.add_argument("--accel", type=_non_negative, default=0.0, metavar="M_PER_S2",
+    p.add_argument("--lateral", type=cli_args.finite, default=0.0, help="commanded lateral speed v_y^d (m/s)")
+    p.add_argument("--heading-deg", type=cli_args.finite, default=0.0, help="commanded heading phi^d (deg)")
+    p.add_argument("--yaw-rate-deg", type=cli_args.finite, default=0.0, help="the commanded heading turns at this rate (deg/s)")
+    p.add_argument("--accel", type=cli_args.non_negative, default=0.0, metavar="M_PER_S2",
                    help="ramp: v_x^d and v_y^d start at 0 and move to --speed / --lateral at this rate, then hold "
                         "(default 0: commanded from the first step)")
     p.add_argument("--ground", choices=GROUNDS, default=None,
@@ -90,37 +90,6 @@ def _push(s: str) -> str:
     except disturbance.PushSpecError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
     return s
-
-
-def _finite(s: str) -> float:
-    try:
-        v = float(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{s!r} is not a number") from None
-    if not np.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{s!r} is not finite")
-    return v
-
-
-def _non_negative(s: str) -> float:
-    v = _finite(s)
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {s}")
-    return v
-
-
-def _positive(s: str) -> float:
-    v = float(s)
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {s}")
-    return v
-
-
-def _positive_int(s: str) -> int:
-    v = int(s)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {s}")
-    return v
 
 
 def _dynamics(s: str) -> str:

@@ -25,7 +25,7 @@ import os
 import sys
 from typing import Any
 
-from mjx_digit import evaluation, export, runlog
+from mjx_digit import cli_args, evaluation, export, runlog
 from mjx_digit.config import GateConfig
 
 BACKENDS = ("mjx", "mujoco")
@@ -46,7 +46,7 @@ def check(policy_path: str, cfg: GateConfig = GateConfig(), seed: int = 0, worke
     """The gate's verdict as a JSON-able dict: per backend the summary's KEYS, `gap` (|MJX - native|
     success), `passed` and `why` (the reasons it failed; empty when it passed). Raises
     export.PolicyFileError / evaluation.EvaluationError for a policy that cannot be evaluated."""
-    if cfg.episodes < 1 or not cfg.seconds > 0 or not 0 <= cfg.min_success <= 1 or not 0 <= cfg.max_gap <= 1:
+    if cfg.episodes < 1 or not 0 < cfg.seconds < math.inf or not 0 <= cfg.min_success <= 1 or not 0 <= cfg.max_gap <= 1:
         raise evaluation.EvaluationError(f"gate settings out of range: {cfg}")
     task = evaluation.load_policy(policy_path).task
     scenario = evaluation.Scenario(terrain=terrain_of(task))
@@ -77,13 +77,14 @@ def main(argv=None) -> int:
     d = GateConfig()
     p = argparse.ArgumentParser(prog="python -m mjx_digit.gate", description=__doc__.split("\n\n")[0])
     p.add_argument("policy", help="an exported policy .npz (linear or the joint-space MLP)")
-    p.add_argument("--episodes", type=int, default=d.episodes)
-    p.add_argument("--seconds", type=float, default=d.seconds)
+    p.add_argument("--episodes", type=cli_args.positive_int, default=d.episodes)
+    p.add_argument("--seconds", type=cli_args.positive, default=d.seconds)
     p.add_argument("--min-success", type=float, default=d.min_success)
     p.add_argument("--max-gap", type=float, default=d.max_gap)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="native episodes on this many processes")
-    p.add_argument("--max-batch", type=int, default=4096, help="MJX members per batch")
+    p.add_argument("--workers", type=cli_args.positive_int, default=os.cpu_count() or 1,
+                   help="native episodes on this many processes")
+    p.add_argument("--max-batch", type=cli_args.positive_int, default=4096, help="MJX members per batch")
     p.add_argument("--out", help="also write the verdict here (JSON, atomically)")
     p.add_argument("--json", action="store_true", help="print one JSON object (and nothing else) on stdout")
     args = p.parse_args(argv)
@@ -92,7 +93,7 @@ def main(argv=None) -> int:
         return 2
     cfg = GateConfig(args.episodes, args.seconds, args.min_success, args.max_gap)
     try:
-        verdict = check(args.policy, cfg, seed=args.seed, workers=max(1, args.workers), max_batch=max(1, args.max_batch))
+        verdict = check(args.policy, cfg, seed=args.seed, workers=args.workers, max_batch=args.max_batch)
     except (export.PolicyFileError, evaluation.EvaluationError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

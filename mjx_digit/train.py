@@ -24,7 +24,7 @@ from typing import Any, Callable, Mapping, Sequence, TextIO
 import jax
 import numpy as np
 
-from mjx_digit import ars, runlog
+from mjx_digit import ars, cli_args, runlog
 from mjx_digit.config import ALGOS, BASELINE_PRESETS, PRESETS, ARSConfig, RandomizationConfig
 from mjx_digit.policy import TASKS, offset_with_bias
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
@@ -235,7 +235,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--algo", default="ars", choices=ALGOS,
                         help="ars: ours (the linear task-space policy); ppo: brax's PPO on the joint-space MLP "
                              "baseline; brax-ars: brax's ARS, a dense linear policy from zero (baselines.py)")
-    parser.add_argument("--timesteps", type=int,
+    parser.add_argument("--timesteps", type=cli_args.positive_int,
                         help="--algo ppo|brax-ars: environment steps to train (default: the preset's)")
     parser.add_argument("--preset", choices=sorted(set(PRESETS).union(*BASELINE_PRESETS.values())),
                         help="named settings of the trainer and environment (smoke: a few minutes "
@@ -257,7 +257,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--run-dir", help="run directory (default runs/<task>-<preset>-seed<S>)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --run-dir from its newest checkpoint")
-    parser.add_argument("--episode-seconds", type=float,
+    parser.add_argument("--episode-seconds", type=cli_args.positive,
                         help="simulated seconds per episode (default: the preset's, else 7.5)")
     parser.add_argument("--ground", choices=("flat", "hfield", "boxes"),
                         help="the ground the terrains are made of (default: the task's: command a plane, "
@@ -274,7 +274,7 @@ def _parser() -> argparse.ArgumentParser:
                         help="directory of JAX's persistent compilation cache (a second launch of the same "
                              "configuration does not recompile); '' turns it off (default: "
                              "$MJX_DIGIT_COMPILE_CACHE, else %(default)s)")
-    parser.add_argument("--max-minutes", type=float,
+    parser.add_argument("--max-minutes", type=cli_args.positive,
                         help="wall-clock budget: stop (checkpointed, exported) after the iteration "
                              "that passes it")
     parser.add_argument("--init", metavar="POLICY.npz",

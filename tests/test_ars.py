@@ -540,6 +540,13 @@ def test_cli_trains_and_exports_with_a_stand_in_environment(tmp_path, monkeypatc
     with pytest.raises(SystemExit) as exit_info:
         train.main(args + ["--top", "9"])  # more than the preset's 4 directions
     assert exit_info.value.code == 2
+    for flag, value, words in (("--episode-seconds", "inf", "'inf' is not finite"), ("--max-minutes", "-1", "must be > 0"),
+                               ("--max-minutes", "nan", "'nan' is not finite")):
+        capsys.readouterr()
+        with pytest.raises(SystemExit) as exit_info:  # an infinite episode was an OverflowError; -1 min trained on
+            train.main(args + [flag, value])
+        err = capsys.readouterr().err
+        assert exit_info.value.code == 2 and flag in err and words in err, err
     for corrupt in ('{"ars": {"seed": 4', '[1, 2]'):  # cut short by a full disk; not a configuration
         (run_dir / "config.json").write_text(corrupt)
         assert train.main(args + ["--resume"]) == 2

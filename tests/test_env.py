@@ -455,6 +455,18 @@ def test_bad_terrain_spec_is_a_usage_error(spec, problem, capsys):
     assert "--terrain" in err and problem in err, err
 
 
+@pytest.mark.parametrize("argv, problem", [(["--seconds", "inf"], "'inf' is not finite"), (["--seconds", "nan"], "not finite"),
+                                           (["--seconds", "0"], "must be > 0"), (["--seconds", "x"], "'x' is not a number"),
+                                           (["--episodes", "2.5"], "'2.5' is not a whole number"), (["--episodes", "0"], "must be >= 1")])
+def test_bad_episode_length_or_count_is_a_usage_error(argv, problem, capsys):
+    """An infinite --seconds used to pass the parser and end in an OverflowError traceback inside the episode."""
+    with pytest.raises(SystemExit) as exc:
+        evaluate.main(["--terrain", "flat", "--backend", "mujoco", *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert argv[0] in err and problem in err, err
+
+
 def test_bad_spec_exit_code_and_valid_spec_runs():
     bad = subprocess.run([sys.executable, "-m", "mjx_digit.evaluate", "--terrain", "wobble:3"], capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "unknown family 'wobble'" in bad.stderr, bad.stderr

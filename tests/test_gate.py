@@ -1,6 +1,7 @@
 """The sim-to-sim gate (gate.py): one verdict from the same episodes in MJX and native MuJoCo."""
 
 import json
+import math
 import pathlib
 import subprocess
 import sys
@@ -73,5 +74,20 @@ def test_bad_policy_is_exit_2(tmp_path, capsys, make, message):
 
 
 def test_bad_settings_are_refused(capsys):
-    assert gate.main([COMMAND, "--episodes", "0"]) == 2
+    assert gate.main([COMMAND, "--min-success", "1.5"]) == 2
     assert "gate settings out of range" in capsys.readouterr().err
+    for cfg in (GateConfig(episodes=0), GateConfig(seconds=math.inf), GateConfig(min_success=math.nan)):
+        with pytest.raises(evaluation.EvaluationError, match="gate settings out of range"):
+            gate.check(COMMAND, cfg)
+
+
+@pytest.mark.parametrize("argv, message", [(["--episodes", "0"], "must be >= 1"), (["--seconds", "inf"], "'inf' is not finite"),
+                                           (["--workers", "0"], "must be >= 1"), (["--max-batch", "x"], "'x' is not a whole number")])
+def test_bad_arguments_are_usage_errors(capsys, argv, message):
+    """An infinite --seconds used to pass the check and end in a traceback inside the episode; a zero
+    --workers or --max-batch was silently taken as 1."""
+    with pytest.raises(SystemExit) as exc:
+        gate.main([COMMAND, *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert argv[0] in err and message in err, err
