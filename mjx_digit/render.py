@@ -34,7 +34,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from mjx_digit import disturbance, evaluate, evaluation, export, rollout  # noqa: E402
+from mjx_digit import cli_args, disturbance, evaluate, evaluation, export, rollout  # noqa: E402
 from mjx_digit.config import ControlConfig  # noqa: E402
 from mjx_digit.model import indices  # noqa: E402
 
@@ -57,9 +57,9 @@ def _parser() -> argparse.ArgumentParser:
     evaluate.add_episode_options(p)
     p.add_argument("--out", type=pathlib.Path, help="video to write: PATH.mp4 or PATH.gif")
     p.add_argument("--snapshot", type=pathlib.Path, help="PNG of the last frame: PATH.png")
-    p.add_argument("--fps", type=evaluate._positive_int, default=30, help="video frames per simulated second")
-    p.add_argument("--width", type=evaluate._positive_int, default=640, help="frame width (px)")
-    p.add_argument("--height", type=evaluate._positive_int, default=360, help="frame height (px)")
+    p.add_argument("--fps", type=cli_args.positive_int, default=30, help="video frames per simulated second")
+    p.add_argument("--width", type=cli_args.positive_int, default=640, help="frame width (px)")
+    p.add_argument("--height", type=cli_args.positive_int, default=360, help="frame height (px)")
     return p
 
 
