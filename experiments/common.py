@@ -16,7 +16,7 @@ import os
 import pathlib
 import sys
 
-from mjx_digit import runlog
+from mjx_digit import cli_args, runlog
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "experiments" / "policies"
@@ -31,7 +31,7 @@ def parser(name: str, doc: str) -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="the CPU-sized variant (fewer points, episodes, seconds)")
     p.add_argument("--backend", default="mujoco", choices=("mjx", "mujoco", "both"),
                    help="mjx (batched), mujoco (native float64) or both side by side")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="native backend: processes")
+    p.add_argument("--workers", type=cli_args.positive_int, default=os.cpu_count() or 1, help="native backend: processes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=pathlib.Path, default=None, help=f"output folder (default experiments/results/{name}[-quick])")
     return p

@@ -118,6 +118,7 @@ def test_tiny_run(tmp_path):
     ["--steps", "0"],
     ["--episodes", "0"],
     ["--max-batch", "0"],
+    ["--workers", "0"],  # the option every experiment shares (common.parser); it used to be taken as 1
 ])
 def test_bad_input(tmp_path, args):
     out = tmp_path / "out"
