@@ -37,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
                         "the command policy's speeds change, as deploy.Controller does on the robot")
     p.add_argument("--episodes", type=cli_args.positive_int, default=8)
     p.add_argument("--backend", default="mjx", choices=BACKENDS)
-    p.add_argument("--fall-height", type=float, default=0.6, help="pelvis height (m) below which it fell")
+    p.add_argument("--fall-height", type=cli_args.positive, default=0.6, help="pelvis height (m) below which it fell")
     p.add_argument("--workers", type=cli_args.positive_int, default=1, help="native backend: episodes on this many processes")
     p.add_argument("--json", action="store_true", help="print one JSON object (and nothing else) on stdout")
     return p
@@ -50,7 +50,7 @@ def add_episode_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--terrain", default="flat", type=_terrain, help="terrain spec (see above)")
     p.add_argument("--seconds", type=cli_args.positive, default=10.0)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--noise", type=float, default=0.02, help="initial joint noise (rad, uniform +-)")
+    p.add_argument("--noise", type=cli_args.non_negative, default=0.02, help="initial joint noise (rad, uniform +-)")
     p.add_argument("--speed", type=cli_args.finite, default=None,
                    help=f"commanded forward speed v_x^d (m/s); default {evaluation.COMMAND_SPEED} for command policies, "
                         "the training target 0.2 for terrain policies")

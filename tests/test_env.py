@@ -457,7 +457,8 @@ def test_bad_terrain_spec_is_a_usage_error(spec, problem, capsys):
 
 @pytest.mark.parametrize("argv, problem", [(["--seconds", "inf"], "'inf' is not finite"), (["--seconds", "nan"], "not finite"),
                                            (["--seconds", "0"], "must be > 0"), (["--seconds", "x"], "'x' is not a number"),
-                                           (["--episodes", "2.5"], "'2.5' is not a whole number"), (["--episodes", "0"], "must be >= 1")])
+                                           (["--episodes", "2.5"], "'2.5' is not a whole number"), (["--episodes", "0"], "must be >= 1"),
+                                           (["--noise", "nan"], "not finite"), (["--fall-height", "-0.1"], "must be > 0")])
 def test_bad_episode_length_or_count_is_a_usage_error(argv, problem, capsys):
     """An infinite --seconds used to pass the parser and end in an OverflowError traceback inside the episode."""
     with pytest.raises(SystemExit) as exc:
