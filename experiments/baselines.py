@@ -35,6 +35,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mjx_digit import cli_args  # noqa: E402
 import sweeps  # noqa: E402
 
 # name -> (algo, preset, quick preset)
@@ -66,8 +67,8 @@ def build_parser():
     p.add_argument("stage", choices=("train", "evaluate", "all"))
     p.add_argument("--minutes", type=float, default=7.5, help="time cap of each training (ARS, PPO)")
     p.add_argument("--trainers", default=",".join(TRAINERS), help=f"comma list of {', '.join(TRAINERS)}")
-    p.add_argument("--episodes", type=int, default=None, help="evaluate: episodes per scenario (full 16, quick 2)")
-    p.add_argument("--seconds", type=float, default=None, help="evaluate: episode seconds (full 20, quick 4)")
+    p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="evaluate: episodes per scenario (full 16, quick 2)")
+    p.add_argument("--seconds", type=cli_args.positive, default=None, help="evaluate: episode seconds (full 20, quick 4)")
     return p
 
 

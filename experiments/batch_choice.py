@@ -21,7 +21,7 @@ import tempfile
 
 import common  # noqa: E402  (experiments/ is the script's folder)
 
-from mjx_digit import evaluation  # noqa: E402
+from mjx_digit import cli_args, evaluation  # noqa: E402
 
 NAME = re.compile(r"snaps_(\d+)x(\d+)\.tar\.gz$")
 
@@ -53,8 +53,8 @@ def main(argv=None) -> int:
     p = common.parser("batch_choice", __doc__)
     p.add_argument("archives", nargs="+", type=pathlib.Path)
     p.add_argument("--at", type=float, nargs="+", default=[60.0, 90.0, 120.0], help="seconds since launch")
-    p.add_argument("--seconds", type=float, default=20.0, help="episode length of the bar")
-    p.add_argument("--episodes", type=int, default=64)
+    p.add_argument("--seconds", type=cli_args.positive, default=20.0, help="episode length of the bar")
+    p.add_argument("--episodes", type=cli_args.positive_int, default=64)
     args = p.parse_args(argv)
     out = common.out_dir(args, "batch_choice")
     work = pathlib.Path(tempfile.mkdtemp(prefix="batch-choice-"))

@@ -21,7 +21,7 @@ from mjx_digit.model import mjx as _mjx_module
 mjx = _mjx_module()
 
 from mjx_digit import env as envlib
-from mjx_digit import ground, policy, rollout, terrain
+from mjx_digit import cli_args, ground, policy, rollout, terrain
 from mjx_digit.config import EnvConfig
 from mjx_digit.model import indices, put_mjx
 
@@ -84,7 +84,7 @@ if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("batches", nargs="*", type=int, default=[16])
     p.add_argument("--task", default="slope", choices=policy.TASKS)
-    p.add_argument("--seconds", type=float, default=2.0)
+    p.add_argument("--seconds", type=cli_args.positive, default=2.0)
     a = p.parse_args()
     for b in a.batches:
         print(json.dumps(bench(a.task, b, a.seconds)), flush=True)

@@ -23,6 +23,8 @@ import platform
 import sys
 import time
 
+from mjx_digit import cli_args
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # Native simulation only: the terrain draws that go through JAX stay on the CPU, so N processes on a GPU host
 # do not each open the accelerator (16 of them beside a trainer ran it out of memory).
@@ -55,8 +57,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("processes", type=int, help="number of worker processes (one per core)")
     p.add_argument("--task", default="slope", choices=sorted(TERRAINS))
-    p.add_argument("--episodes", type=int, default=4, help="episodes per process")
-    p.add_argument("--seconds", type=float, default=7.5, help="simulated seconds per episode (training: 7.5)")
+    p.add_argument("--episodes", type=cli_args.positive_int, default=4, help="episodes per process")
+    p.add_argument("--seconds", type=cli_args.positive, default=7.5, help="simulated seconds per episode (training: 7.5)")
     args = p.parse_args(argv)
     if args.processes < 1 or args.episodes < 1 or not args.seconds > 0:
         p.error("processes and --episodes must be >= 1, --seconds > 0")

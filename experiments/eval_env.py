@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_digit import env as envlib
-from mjx_digit import evaluation
+from mjx_digit import cli_args, evaluation
 from mjx_digit import export, ground, policy, terrain
 from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.model import put_mjx
@@ -101,9 +101,9 @@ def main() -> None:
     p.add_argument("--task", required=True, choices=policy.TASKS)
     p.add_argument("--policy", nargs="+", default=["hand-tuned"],
                    help="hand-tuned or PATH.npz; several: the same episodes, one JSON line each, one compilation")
-    p.add_argument("--episodes", type=int, default=32)
+    p.add_argument("--episodes", type=cli_args.positive_int, default=32)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--seconds", type=float, default=None, help="episode length (default: the environment's, 7.5)")
+    p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length (default: the environment's, 7.5)")
     p.add_argument("--terrain-set", default="paper", choices=terrain.TERRAIN_SETS,
                    help="the task's training terrains: the paper's set or our wider one (terrain.py)")
     a = p.parse_args()

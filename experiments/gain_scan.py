@@ -21,7 +21,7 @@ import numpy as np
 
 import common  # noqa: E402  (experiments/ is the script's folder)
 
-from mjx_digit import evaluation, export, policy  # noqa: E402
+from mjx_digit import cli_args, evaluation, export, policy  # noqa: E402
 
 
 def scaled_copy(src: str, action: str, obs: str, scale: float, folder: pathlib.Path) -> str:
@@ -44,8 +44,8 @@ def main(argv=None) -> int:
     p.add_argument("--speed", type=float, nargs="+", default=[None])
     p.add_argument("--lateral", type=float, nargs="+", default=[0.0])
     p.add_argument("--terrain", default="flat")
-    p.add_argument("--episodes", type=int, default=16)
-    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--episodes", type=cli_args.positive_int, default=16)
+    p.add_argument("--seconds", type=cli_args.positive, default=20.0)
     args = p.parse_args(argv)
     action, _, obs = args.entry.partition("/")
     if action not in policy.ACTION_NAMES or obs not in policy.OBS_NAMES:

@@ -74,6 +74,7 @@ from typing import Callable
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mjx_digit import cli_args  # noqa: E402
 
 NAME = "limits"
 THRESHOLD = 0.8
@@ -469,8 +470,8 @@ def main(argv=None) -> int:
                         "(a candidate policy; choose its --kinds)")
     p.add_argument("--kinds", default=",".join(KINDS), help=f"comma list of {', '.join(KINDS)}")
     p.add_argument("--steps", type=int, default=None, help="bisection steps after the end check (default 6, quick 2)")
-    p.add_argument("--episodes", type=int, default=None, help="episodes per point (default 16, quick 2)")
-    p.add_argument("--seconds", type=float, default=None, help="episode length (default 20, quick 4)")
+    p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="episodes per point (default 16, quick 2)")
+    p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length (default 20, quick 4)")
     p.add_argument("--max-batch", type=int, default=4096,
                    help="MJX: members per compiled batch (a CPU: 32; 128 episodes of 20 s hang there, BENCHMARKS.md)")
     p.add_argument("--threshold", type=float, default=THRESHOLD, help="success rate a point needs (default 0.8)")

@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mjx_digit import cli_args  # noqa: E402
 
 NAME = "pushes"
 RECOVERY, PORTRAIT, STAIRS = "push_recovery", "phase_portrait", "stair_actions"
@@ -558,12 +559,12 @@ def build_parser():
     sub_names = ("recovery", "portrait", "stair-actions")
     p.add_argument("command", help=f"one of {', '.join(sub_names)}")
     p.add_argument("--policy", default=None, help="slope|stair|command, a hand-tuned name or a .npz (default: the task's)")
-    p.add_argument("--seconds", type=float, default=None, help="episode length (s)")
+    p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length (s)")
     g = p.add_argument_group("recovery")
     g.add_argument("--magnitudes", default=None, help="push forces, N (comma list; default 0,25,...,200; quick 0,100,200)")
     g.add_argument("--directions", default=None, help="push directions, deg (default 0,45,...,315; quick 0,90,180,270)")
     g.add_argument("--speeds", default=None, help="v_x^d of the conditions, m/s (default 0,0.3)")
-    g.add_argument("--episodes", type=int, default=None, help="episodes per cell (default 16; quick 1)")
+    g.add_argument("--episodes", type=cli_args.positive_int, default=None, help="episodes per cell (default 16; quick 1)")
     g.add_argument("--push-at", type=float, default=None, help="push start, s (default 4)")
     g.add_argument("--push-seconds", type=float, default=0.1, help="push duration, s (default 0.1)")
     g = p.add_argument_group("portrait")

@@ -28,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mjx_digit import cli_args  # noqa: E402
 
 NAME = "stair_bands"
 BINS = 10
@@ -141,8 +142,8 @@ def report(results_root) -> str:
 def main(argv=None) -> int:
     p = common.parser(NAME, __doc__)
     p.add_argument("--policy", default=common.POLICY["stair"], help="an exported stair-task .npz")
-    p.add_argument("--episodes", type=int, default=8)
-    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--episodes", type=cli_args.positive_int, default=8)
+    p.add_argument("--seconds", type=cli_args.positive, default=20.0)
     args = p.parse_args(argv)
     if args.backend != "mujoco":
         common.fail("--backend: this diagnostic runs natively (mujoco) only")

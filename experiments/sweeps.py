@@ -25,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import common  # noqa: E402
+from mjx_digit import cli_args  # noqa: E402
 
 EXPERIMENTS = ("slope-sweep", "velocity", "cot")
 FOLDER = {"slope-sweep": "slope_sweep", "velocity": "velocity", "cot": "cot"}
@@ -106,8 +107,8 @@ def build_parser():
     p.add_argument("experiment", choices=EXPERIMENTS, help="which evaluation of Section V")
     p.add_argument("--angles", default=None, help="slope-sweep: LO,HI,STEP in degrees (inclusive)")
     p.add_argument("--velocities", default=None, help="velocity: target v_x^d values, comma-separated (m/s)")
-    p.add_argument("--episodes", type=int, default=None, help="episodes per scenario (full 16, quick 2)")
-    p.add_argument("--seconds", type=float, default=None, help="episode length in s (full 20, quick 4)")
+    p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="episodes per scenario (full 16, quick 2)")
+    p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length in s (full 20, quick 4)")
     return p
 
 

@@ -30,6 +30,8 @@ import time
 
 import numpy as np
 
+from mjx_digit import cli_args
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
@@ -91,7 +93,7 @@ def main(argv=None) -> int:
     p.add_argument("--preset", default=None)
     p.add_argument("--directions", type=int)
     p.add_argument("--top", type=int)
-    p.add_argument("--episodes", type=int, help="episodes per direction")
+    p.add_argument("--episodes", type=cli_args.positive_int, help="episodes per direction")
     p.add_argument("--iterations", type=int, default=300)
     p.add_argument("--max-minutes", type=float, default=None)
     p.add_argument("--ground", default=None)

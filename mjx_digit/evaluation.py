@@ -315,8 +315,8 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
     scenarios = tuple(scenarios)
     if not scenarios:
         raise EvaluationError("no scenario to evaluate (an empty sweep)")
-    if episodes < 1 or not seconds > 0:
-        raise EvaluationError(f"episodes must be >= 1 and seconds > 0, got {episodes} and {seconds}")
+    if episodes < 1 or not 0 < seconds < math.inf:
+        raise EvaluationError(f"episodes must be >= 1 and seconds finite and > 0, got {episodes} and {seconds}")
     for sc in scenarios:
         sc.check()
     pol = load_policy(policy_name)
