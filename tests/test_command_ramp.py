@@ -41,6 +41,9 @@ def test_scenario_ramp_and_its_checks():
     for bad in (-0.1, float("inf")):
         with pytest.raises(evaluation.EvaluationError, match="accel_mps2"):
             evaluation.Scenario(speed=0.5, accel_mps2=bad).check()
+    for episodes, seconds in ((0, 1.0), (1, 0.0), (1, float("inf")), (1, float("nan"))):  # inf was an OverflowError
+        with pytest.raises(evaluation.EvaluationError, match="episodes must be >= 1 and seconds finite"):
+            evaluation.run(POLICY, [evaluation.Scenario()], episodes, seconds, backend="mujoco")
 
 
 def test_native_episode_follows_the_ramp():
