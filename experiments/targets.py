@@ -96,6 +96,16 @@ def _fmt_limit(value, status, unit: str) -> str:
     return f">= {v} (the bracket's end)" if status == "at hi" else v
 
 
+def _at_target(doc: dict | None, policy: str, kind: str, value: float | None) -> dict | None:
+    """at_target.py's entry for the committed `policy` at exactly `value` of `kind`, or None."""
+    if doc is None or value is None:
+        return None
+    for e in doc.get("entries", []):
+        if e["policy"] == policy and e["kind"] == kind and abs(e["value"] - value) < 1e-9:
+            return e
+    return None
+
+
 def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
     """The table: one dict per row with target, measured, met (True / False / None: not measured), source."""
     limits, lf = common.load_results(root, "limits")
@@ -103,14 +113,23 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
     rob, rf = common.load_results(root, "robustness")
     out = []
 
-    def limit_row(policy, kind, unit, target, ok):
+    at, af = common.load_results(root, "at_target")
+
+    def limit_row(policy, kind, unit, target, ok, goal=None):
+        """The verdict is the limit's (the 16-episode bisection); where at_target.py measured the kind at the
+        target value itself (`goal`), its pooled count over several seeds is shown beside it."""
         value, status = _limit(limits, policy, kind)
         met = None if value is None and status == "not measured" else (value is not None and ok(value, status))
-        out.append({"policy": f"pi_{policy}", "target": target, "measured": _fmt_limit(value, status, unit), "met": met,
-                    "source": f"{lf}/" if lf else "limits/ (missing)"})
+        text, source = _fmt_limit(value, status, unit), f"{lf}/" if lf else "limits/ (missing)"
+        e = _at_target(at, policy, kind, goal)
+        if e is not None:
+            text += (f"; at {goal:g} {unit}: {e['ok']} of {e['episodes']} ({e['rate']:.3f} +- {e['stderr']:.3f}, "
+                     f"{len(e['per_seed'])} seeds)")
+            source += f", {af}/"
+        out.append({"policy": f"pi_{policy}", "target": target, "measured": text, "met": met, "source": source})
 
-    limit_row("slope", "incline", "deg", "incline up to +25 deg", lambda v, s: v >= 25 - 1e-9)
-    limit_row("slope", "decline", "deg", "decline down to -20 deg (our goal -25 deg)", lambda v, s: v <= -20 + 1e-9)
+    limit_row("slope", "incline", "deg", "incline up to +25 deg", lambda v, s: v >= 25 - 1e-9, 25.0)
+    limit_row("slope", "decline", "deg", "decline down to -20 deg (our goal -25 deg)", lambda v, s: v <= -20 + 1e-9, -20.0)
     for group in ("varying slope", "sinusoid"):
         if cot is None or NATIVE not in cot.get("variants", {}):
             out.append({"policy": "pi_slope", "target": f"{group}s, never trained on", "measured": "not measured",
@@ -121,9 +140,9 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         out.append({"policy": "pi_slope", "target": f"{group}s, never trained on (each variant >= 80 %)",
                     "measured": ", ".join(f"{k}: {v:.2f}" for k, v in variants.items()), "met": worst >= WALK_SHARE,
                     "source": f"{cf}/"})
-    limit_row("stair", "stair_up", "m", "steps up to 0.15 m, up", lambda v, s: v >= 0.15 - 1e-9)
-    limit_row("stair", "stair_down", "m", "steps up to 0.15 m, down", lambda v, s: v <= -0.15 + 1e-9)
-    limit_row("command", "forward", "m/s", "0.5 m/s forward", lambda v, s: v >= 0.5 - 1e-9)
+    limit_row("stair", "stair_up", "m", "steps up to 0.15 m, up", lambda v, s: v >= 0.15 - 1e-9, 0.15)
+    limit_row("stair", "stair_down", "m", "steps up to 0.15 m, down", lambda v, s: v <= -0.15 + 1e-9, -0.15)
+    limit_row("command", "forward", "m/s", "0.5 m/s forward", lambda v, s: v >= 0.5 - 1e-9, 0.5)
     # the same speed reached as pi_command was trained to change speed (0.2 m/s per 3 s): a row of its own,
     # beside the step from rest above, not instead of it
     limit_row("command", "forward_ramp", "m/s", "0.5 m/s forward, ramped as trained (0 -> v at 0.2 m/s per 3 s)",

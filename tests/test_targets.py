@@ -65,6 +65,19 @@ def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
     text = mod.table(list(rows.values()))
     assert "| pi_command | 0.5 m/s forward | +0.65 m/s | met | limits/ |" in text and "not measured." in text
 
+    # at_target.py's pooled count at the target value is shown beside the limit; the verdict stays the limit's
+    (tmp_path / "at_target").mkdir()
+    (tmp_path / "at_target" / "results.json").write_text(json.dumps({"entries": [
+        {"policy": "stair", "kind": "stair_down", "value": -0.15, "ok": 51, "episodes": 64, "rate": 51 / 64,
+         "stderr": 0.05, "per_seed": [{}] * 4},
+        {"policy": "stair", "kind": "stair_up", "value": 0.12, "ok": 64, "episodes": 64, "rate": 1.0, "stderr": 0.0,
+         "per_seed": [{}] * 4}]}))  # not the target value: not shown
+    again = {(r["policy"], r["target"].split(" (")[0]): r for r in mod.rows(tmp_path, measured)}
+    down, up = again[("pi_stair", "steps up to 0.15 m, down")], again[("pi_stair", "steps up to 0.15 m, up")]
+    assert down["measured"] == "-0.16 m; at -0.15 m: 51 of 64 (0.797 +- 0.050, 4 seeds)" and down["met"] is True
+    assert down["source"] == "limits/, at_target/"
+    assert up["measured"] == rows[("pi_stair", "steps up to 0.15 m, up")]["measured"] and up["source"] == "limits/"
+
     # without the measured rows they are "not measured", never met
     unmeasured = [r for r in mod.rows(tmp_path, None) if "torso" in r["target"] or "pushes" in r["target"]]
     assert len(unmeasured) == 6 and all(r["met"] is None for r in unmeasured)
