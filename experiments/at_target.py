@@ -75,6 +75,8 @@ def main(argv=None) -> int:
     p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="per seed (default 16, quick 2)")
     p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length (default 20, quick 2)")
     args = p.parse_args(argv)
+    if args.seed != 0:
+        common.fail("--seed: this experiment draws from every seed of --seeds (e.g. --seeds 5,6,7)")
     if args.backend != "mujoco":
         common.fail("--backend: this is a native MuJoCo figure (the targets' simulator); only mujoco is accepted")
     policy_file = common.POLICY.get(args.policy, args.policy)

@@ -1,7 +1,7 @@
-"""Argument types shared by the command-line entry points (evaluate, gate, train): each turns a string into
-a number or raises argparse.ArgumentTypeError naming what is wrong with it, so a bad value is a usage error
-(exit 2, the flag named) instead of a traceback further down (an infinite episode length, for one, used to
-end in an OverflowError inside the episode)."""
+"""Argument types shared by the command-line entry points (evaluate, gate, train, render and the experiments):
+each turns a string into a number or raises argparse.ArgumentTypeError naming what is wrong with it, so a bad
+value is a usage error (exit 2, the flag named) instead of a traceback further down (an infinite episode
+length, for one, used to end in an OverflowError inside the episode)."""
 
 from __future__ import annotations
 

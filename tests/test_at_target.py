@@ -31,6 +31,7 @@ def test_counts_per_seed_pool_and_merge(experiment_script, tmp_path):
     ["--policy", "command", "--kind", "forward", "--value", "inf"],
     ["--policy", "command", "--kind", "forward", "--value", "0.5", "--seeds", "1,1"],
     ["--policy", "command", "--kind", "forward", "--value", "0.5", "--backend", "mjx"],
+    ["--policy", "command", "--kind", "forward", "--value", "0.5", "--seed", "3"],  # --seeds, not the common --seed
 ])
 def test_bad_input_exits_2_and_writes_nothing(experiment_script, tmp_path, argv):
     at = experiment_script("at_target")
