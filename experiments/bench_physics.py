@@ -29,6 +29,7 @@ import time
 import jax
 import jax.numpy as jnp
 import mujoco
+from mjx_digit import cli_args
 from mjx_digit.model import mjx as _mjx_module
 
 mjx = _mjx_module()
@@ -38,31 +39,21 @@ CPU_BATCHES = (64,)
 QVEL_NOISE = 0.01  # rad/s or m/s: makes the batch members differ, as mjx.benchmark does
 
 
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
 def parse_args(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         description="Time bare batched mjx.step for our model and MJX's humanoid test model.")
-    parser.add_argument("batch_sizes", nargs="*", type=positive_int, metavar="BATCH",
+    parser.add_argument("batch_sizes", nargs="*", type=cli_args.positive_int, metavar="BATCH",
                         help=f"batch sizes (default: {' '.join(map(str, GPU_BATCHES))} on a GPU, "
                              f"{' '.join(map(str, CPU_BATCHES))} on the CPU)")
     parser.add_argument("--model", choices=("both", "digit", "humanoid"), default="both",
                         help="which model(s) to time (default: both)")
-    parser.add_argument("--steps", type=positive_int, default=None,
+    parser.add_argument("--steps", type=cli_args.positive_int, default=None,
                         help="mjx.step calls per scan (default: 200 on a GPU, 100 on the CPU)")
-    parser.add_argument("--repeats", type=positive_int, default=3,
+    parser.add_argument("--repeats", type=cli_args.positive_int, default=3,
                         help="timed calls of the compiled rollout after one warm-up call (default: 3)")
-    parser.add_argument("--iterations", type=positive_int, default=None,
+    parser.add_argument("--iterations", type=cli_args.positive_int, default=None,
                         help="override our model's opt.iterations (the humanoid keeps its own)")
-    parser.add_argument("--ls-iterations", type=positive_int, default=None,
+    parser.add_argument("--ls-iterations", type=cli_args.positive_int, default=None,
                         help="override our model's opt.ls_iterations (the humanoid keeps its own)")
     parser.add_argument("--out", type=pathlib.Path, default=None,
                         help="also write the JSON record to this file (rewritten after every result)")
