@@ -87,6 +87,14 @@ def main(argv=None) -> int:
         common.fail(f"--value {args.value:g} lies outside {args.kind}'s range [{min(lo, hi):g}, {max(lo, hi):g}]")
     episodes = args.episodes or (2 if args.quick else 16)
     seconds = args.seconds or (2.0 if args.quick else 20.0)
+    out = common.out_dir(args, NAME)
+    path = out / "results.json"
+    try:  # read before measuring: a file that cannot be merged into must not cost the episodes
+        doc = json.load(open(path)) if path.is_file() else {"experiment": NAME, "entries": []}
+        if not isinstance(doc.get("entries"), list):
+            raise ValueError("no list 'entries'")
+    except (ValueError, AttributeError) as error:
+        common.fail(f"{path} is not an at_target results file ({error}); move it away or pass another --out")
     from mjx_digit import evaluation, export
 
     try:
@@ -95,9 +103,6 @@ def main(argv=None) -> int:
         common.fail(str(error))
     entry["policy"] = args.policy
     entry["command"] = "python experiments/at_target.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    out = common.out_dir(args, NAME)
-    path = out / "results.json"
-    doc = json.load(open(path)) if path.is_file() else {"experiment": NAME, "entries": []}
     key = (entry["policy"], entry["kind"], entry["value"])
     doc["entries"] = [e for e in doc["entries"] if (e["policy"], e["kind"], e["value"]) != key] + [entry]
     common.write_json(path, doc)

@@ -39,3 +39,16 @@ def test_bad_input_exits_2_and_writes_nothing(experiment_script, tmp_path, argv)
         at.main([*argv, "--quick", "--out", str(tmp_path / "at")])
     assert e.value.code == 2
     assert not (tmp_path / "at" / "results.json").exists()
+
+
+def test_a_results_file_it_cannot_merge_into_is_refused_before_any_episode(experiment_script, tmp_path, capsys):
+    at = experiment_script("at_target")
+    out = tmp_path / "at"
+    out.mkdir()
+    for text in ('{"entries": [', '[1, 2]', '{"entries": 3}'):
+        (out / "results.json").write_text(text)
+        with pytest.raises(SystemExit) as e:
+            at.main(["--policy", "stair", "--kind", "stair_down", "--value", "0", "--quick", "--out", str(out)])
+        err = capsys.readouterr()
+        assert e.value.code == 2 and "is not an at_target results file" in err.err and "seed 0" not in err.out
+        assert (out / "results.json").read_text() == text  # left as it was
