@@ -6,13 +6,14 @@ jit(vmap(actuator.apply)) (torque-speed envelope and toe diamond, flags on) agai
 the box-ground model, BATCH members (default 32), each timed over repeated calls after its compilation.
 """
 
+import argparse
 import sys
 import time
 
 import jax
 import jax.numpy as jnp
 
-from mjx_digit import actuator, model
+from mjx_digit import actuator, cli_args, model
 
 
 def _time(fn, args, n):
@@ -25,8 +26,9 @@ def _time(fn, args, n):
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    batch = int(argv[0]) if argv else 32
+    p = argparse.ArgumentParser(prog="python experiments/bench_actuator.py", description=__doc__.split("\n\n")[0])
+    p.add_argument("batch", nargs="?", type=cli_args.positive_int, default=32, help="batch members (default 32)")
+    batch = p.parse_args(argv).batch
     u, qd = jnp.full((batch, 2, 6), 50.0), jnp.full((batch, 2, 6), 5.0)
     motors = jax.jit(jax.vmap(lambda u, qd: actuator.apply(u, qd, 1.0, 1.0, jnp)))
     mx = model.put_mjx(model.load_mj_model("boxes"))

@@ -1,14 +1,28 @@
 """Cost per MJX step of a foot-sized box resting on the ground: plane vs per-member heightfield at several
 resolutions vs plane + stair boxes. CPU, batch B, timestep 0.004, iterations 4 / ls 8, jit(vmap(scan))."""
-import sys, time, json, dataclasses
+import argparse, re, time, json, dataclasses
 import jax, jax.numpy as jnp, numpy as np, mujoco
 from mjx_digit.model import mjx as _mjx_module
 
 mjx = _mjx_module()
+from mjx_digit import cli_args
 from mjx_digit import terrain as T
 from mjx_digit.config import TerrainConfig
 
-B, N = int(sys.argv[1]) if len(sys.argv) > 1 else 16, 100
+VARIANTS = ["plane", "stairboxes10", "h256x32", "h512x32", "h256x3", "h512x3", "h1024x3"]
+
+
+def _variant(s: str) -> str:
+    if s == "plane" or re.fullmatch(r"stairboxes[1-9][0-9]*", s) or re.fullmatch(r"h([2-9]|[1-9][0-9]+)x([2-9]|[1-9][0-9]+)", s):
+        return s
+    raise argparse.ArgumentTypeError(f"{s!r}: expected plane, stairboxesN or hNCOLxNROW (each >= 2), e.g. {' '.join(VARIANTS)}")
+
+
+_p = argparse.ArgumentParser(prog="python experiments/bench_terrain.py", description=__doc__.split("\n")[0])
+_p.add_argument("batch", nargs="?", type=cli_args.positive_int, default=16, help="batch members (default 16)")
+_p.add_argument("variants", nargs="*", type=_variant, help=f"grounds to time (default: {' '.join(VARIANTS)})")
+_args = _p.parse_args()
+B, N = _args.batch, 100
 H = (0.1175, 0.04, 0.0115)
 BOX = f'<body pos="0 0 1"><freejoint/><geom type="box" size="{H[0]} {H[1]} {H[2]}" mass="1"/></body>'
 OPT = '<option timestep="0.004" iterations="4" ls_iterations="8"/>'
@@ -52,7 +66,7 @@ def bench(name, xml, cfg=None):
              compile_s=round(tc, 1), finite=fin)
     print(json.dumps(r), flush=True)
 
-which = sys.argv[2:] or ["plane", "stairboxes10", "h256x32", "h512x32", "h256x3", "h512x3", "h1024x3"]
+which = _args.variants or VARIANTS
 for w in which:
     if w == "plane": bench(w, plane_xml())
     elif w.startswith("stairboxes"): bench(w, plane_xml(int(w[10:])))
