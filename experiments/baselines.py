@@ -83,8 +83,6 @@ def parse_args(argv=None):
     episodes, seconds = sweeps.SIZES[args.quick]
     args.episodes = episodes if args.episodes is None else args.episodes
     args.seconds = seconds if args.seconds is None else args.seconds
-    if args.episodes < 1 or not args.seconds > 0:
-        common.fail(f"--episodes must be >= 1 and --seconds > 0, got {args.episodes}, {args.seconds}")
     return args
 
 

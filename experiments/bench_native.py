@@ -55,13 +55,11 @@ def _worker(args):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("processes", type=int, help="number of worker processes (one per core)")
+    p.add_argument("processes", type=cli_args.positive_int, help="number of worker processes (one per core)")
     p.add_argument("--task", default="slope", choices=sorted(TERRAINS))
     p.add_argument("--episodes", type=cli_args.positive_int, default=4, help="episodes per process")
     p.add_argument("--seconds", type=cli_args.positive, default=7.5, help="simulated seconds per episode (training: 7.5)")
     args = p.parse_args(argv)
-    if args.processes < 1 or args.episodes < 1 or not args.seconds > 0:
-        p.error("processes and --episodes must be >= 1, --seconds > 0")
     policy_path = str(ROOT / "experiments" / "policies" / f"{args.task}.npz")
     ctx = multiprocessing.get_context("spawn")
     with ctx.Manager() as manager:

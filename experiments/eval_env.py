@@ -107,8 +107,6 @@ def main() -> None:
     p.add_argument("--terrain-set", default="paper", choices=terrain.TERRAIN_SETS,
                    help="the task's training terrains: the paper's set or our wider one (terrain.py)")
     a = p.parse_args()
-    if a.episodes < 1:
-        p.error("--episodes must be >= 1")
     try:
         terrain.training_distribution(a.task, a.terrain_set)  # the command task has no wide set
     except ValueError as error:

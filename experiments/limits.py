@@ -534,8 +534,6 @@ def main(argv=None) -> int:
                 common.fail(f"bracket of {k} = [{lo:g}, {hi:g}]: {e}")
     if steps < 1:
         common.fail(f"--steps {steps}: at least 1 bisection step")
-    if episodes < 1 or not (seconds > 0 and math.isfinite(seconds)):
-        common.fail(f"--episodes {episodes} / --seconds {seconds}: need >= 1 episode of > 0 s")
     if not 0 < args.threshold <= 1:
         common.fail(f"--threshold {args.threshold}: must be in (0, 1]")
     if args.workers < 1:

@@ -128,8 +128,6 @@ def recovery(args, argv) -> dict:
                    "directions", -360.0, 360.0)
     speeds = _floats("0,0.3" if args.speeds is None else args.speeds, "speeds", -1.0, 1.0)
     episodes = args.episodes if args.episodes is not None else (1 if args.quick else 16)
-    if episodes < 1:
-        common.fail(f"--episodes must be >= 1, got {episodes}")
     seconds = _positive(args.seconds if args.seconds is not None else (6.0 if args.quick else 10.0), "seconds")
     at = args.push_at if args.push_at is not None else 4.0
     if not (math.isfinite(at) and 0 <= at < seconds):

@@ -147,8 +147,6 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.backend != "mujoco":
         common.fail("--backend: this diagnostic runs natively (mujoco) only")
-    if args.episodes < 1 or not args.seconds > 0:
-        common.fail(f"--episodes {args.episodes} and --seconds {args.seconds} must be positive")
     doc = measure(args)
     out = common.out_dir(args, NAME)
     common.write_json(out / "results.json", doc)

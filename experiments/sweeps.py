@@ -123,12 +123,6 @@ def parse_args(argv=None):
     args.custom = any(x is not None for x in (args.angles, args.velocities, args.episodes, args.seconds))
     args.episodes = episodes if args.episodes is None else args.episodes
     args.seconds = seconds if args.seconds is None else args.seconds
-    if args.episodes < 1:
-        common.fail(f"--episodes must be >= 1, got {args.episodes}")
-    if not (math.isfinite(args.seconds) and args.seconds > 0):
-        common.fail(f"--seconds must be > 0, got {args.seconds}")
-    if args.workers < 1:
-        common.fail(f"--workers must be >= 1, got {args.workers}")
     return args
 
 
