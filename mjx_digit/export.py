@@ -172,6 +172,12 @@ def write_npz_atomic(path: str, arrays: Mapping[str, np.ndarray]) -> None:
 def read_npz(path: str) -> dict[str, np.ndarray]:
     """Every array of an .npz file (no pickles); PolicyFileError if it is not one."""
     try:
+        with open(path, "rb") as f:
+            head = f.read(6)
+        if not head.startswith(b"PK") and not head.startswith(b"\x93NUMPY"):
+            # np.load would try it as a pickle and say "contains pickled (object) data": misleading for a text file
+            raise PolicyFileError(f"{path}: not a readable .npz policy file (not a zip archive: an .npz starts with b'PK', "
+                                  f"this file with {head!r})")
         data = np.load(path, allow_pickle=False)
         if not isinstance(data, np.lib.npyio.NpzFile):
             raise PolicyFileError(f"{path}: a single .npy array, not an .npz policy file")

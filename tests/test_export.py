@@ -101,7 +101,8 @@ def test_malformed_fields_are_named(tmp_path, change, message):
 
 
 @pytest.mark.parametrize("write, message", [
-    (lambda p: p.write_text("M = [[1, 2]]\n"), "not a readable .npz policy file"),
+    (lambda p: p.write_text("M = [[1, 2]]\n"), r"not a readable .npz policy file \(not a zip archive.*b'M = \[\['"),
+    (lambda p: p.write_bytes(b""), r"not a readable .npz policy file \(not a zip archive.*b''"),
     (lambda p: p.write_bytes(open(p.with_name("good.npz"), "rb").read()[:300]),
      "not a readable .npz policy file"),
     (lambda p: np.save(open(p, "wb"), np.zeros(3)), "a single .npy array"),
