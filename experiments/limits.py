@@ -536,8 +536,6 @@ def main(argv=None) -> int:
         common.fail(f"--steps {steps}: at least 1 bisection step")
     if not 0 < args.threshold <= 1:
         common.fail(f"--threshold {args.threshold}: must be in (0, 1]")
-    if args.workers < 1:
-        common.fail(f"--workers {args.workers}: at least 1")
     if args.max_batch < 1:
         common.fail(f"--max-batch {args.max_batch}: at least 1")
     files = {pol: common.POLICY.get(pol, pol) for pol in policies}

@@ -20,7 +20,6 @@ import json
 import sys
 import time
 
-
 import jax
 
 from mjx_digit import cli_args, disturbance, evaluation, export, randomize, terrain
