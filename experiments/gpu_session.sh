@@ -82,11 +82,13 @@ case "$stage" in
     if [ -n "${RESUME_CACHE:-}" ]; then
       tar xzf "$RESUME_CACHE" -C "$cache" || { echo "gpu_session.sh: RESUME_CACHE=$RESUME_CACHE is not a compile_cache.tar.gz" >&2; exit 2; }
     fi
-    # RUN = TASK[+dense][+rand|+fixed][+wide][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
+    # RUN = TASK[+dense][+rand|+fixed][+wide][+bigstep][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
     # without dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of
     # session 12's runs), +wide on our wider terrain set (train --terrain-set wide; evaluated on both sets),
+    # +bigstep (command) bounds each change of v_x^d by ${BIG_STEP:-0.5} m/s, the first from rest included
+    # (train --command-step; the default 0.2 never shows the step from standing to 0.5 m/s),
     # +init starts from the committed experiments/policies/TASK.npz (train --init) instead of the hand-tuned
-    # start; named TASK[_dense][_rand|_fixed][_wide][_init][_seedSEED]
+    # start; named TASK[_dense][_rand|_fixed][_wide][_bigstep][_init][_seedSEED]
     base_of() { echo "${1%@*}"; }
     task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
     name_of() { b=$(base_of "$1"); n="${b%%+*}"
@@ -94,11 +96,13 @@ case "$stage" in
                 case "$b" in *+rand*) n="${n}_rand" ;; esac
                 case "$b" in *+fixed*) n="${n}_fixed" ;; esac
                 case "$b" in *+wide*) n="${n}_wide" ;; esac
+                case "$b" in *+bigstep*) n="${n}_bigstep" ;; esac
                 case "$b" in *+init*) n="${n}_init" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
     wide_of() { case "$1" in *+wide*) echo --terrain-set wide ;; esac; }
+    step_of() { case "$1" in *+bigstep*) echo --command-step "${BIG_STEP:-0.5}" ;; esac; }
     init_of() { case "$1" in *+init*) echo --init "experiments/policies/$(task_of "$1").npz" ;; esac; }
     rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
                 *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
@@ -127,7 +131,7 @@ case "$stage" in
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
-        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(init_of "$spec") \
+        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(step_of "$spec") $(init_of "$spec") \
         --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done

@@ -454,11 +454,14 @@ def export_fields(env: Env, offset) -> dict:
 
 
 def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = "",
-              randomization: RandomizationConfig = RandomizationConfig(), terrain_set: str = "paper"):
+              randomization: RandomizationConfig = RandomizationConfig(), terrain_set: str = "paper",
+              command_step: float | None = None):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
     episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's;
     randomization: the dynamics randomisation of the rollouts (randomize.py; off by default);
-    terrain_set: terrain.TERRAIN_SETS, the paper's training terrains or our wider ones."""
+    terrain_set: terrain.TERRAIN_SETS, the paper's training terrains or our wider ones;
+    command_step: the command task's bound on a change of v_x^d (m/s; the first one from rest included),
+    None EnvConfig.command_dvx: 0.5 lets training see the step from standing to the range's top."""
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
@@ -468,6 +471,12 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
     if not episode_seconds > 0:
         raise ValueError(f"episode_seconds must be > 0, got {episode_seconds}")
     env_cfg = dataclasses.replace(env_cfg, episode_seconds=episode_seconds)
+    if command_step is not None:
+        if task != "command":
+            raise ValueError(f"command_step bounds the command task's changes of v_x^d; the {task} task has none")
+        if not (math.isfinite(command_step) and command_step > 0):
+            raise ValueError(f"command_step must be a finite speed > 0 m/s, got {command_step}")
+        env_cfg = dataclasses.replace(env_cfg, command_dvx=float(command_step))
     env = Env(task, env=env_cfg, ground=ground, randomization=randomization, terrain_set=terrain_set)
     if env.ground == "flat" and task != "command":
         raise ValueError(f"the {task} task's terrains need a ground that carries them (hfield or boxes), not a plane")

@@ -265,6 +265,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--terrain-set", choices=("paper", "wide"), default="paper",
                         help="the training terrains of slope and stair: the paper's sets (default) or our wider "
                              "ones (slopes to -22 / +25 deg, risers to 15 cm up and down; terrain.py)")
+    parser.add_argument("--command-step", type=cli_args.positive, metavar="M/S",
+                        help="command task: the bound on each change of v_x^d, the first one from rest included "
+                             "(default config.EnvConfig.command_dvx, 0.2; 0.5 trains the step from standing to "
+                             "0.5 m/s that the default never shows)")
     parser.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=None,
                         help="dynamics randomisation of the rollouts (masses, friction, motor strength, damping, "
                              "command delay, observation noise, pushes, the robot's contact and motor limits; "
@@ -323,7 +327,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                      **({"ground": args.ground} if args.ground else {}),
                                                      **({"randomization": RandomizationConfig(enabled=True)}
                                                         if args.randomize is not False else {}),
-                                                     terrain_set=args.terrain_set)
+                                                     terrain_set=args.terrain_set, command_step=args.command_step)
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
@@ -425,6 +429,7 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
     given += [flag for flag, on in (("--randomize", args.randomize is True), ("--no-randomize", args.randomize is False),
                                      ("--dense", args.dense), ("--init", args.init),
+                                     ("--command-step", args.command_step is not None),
                                      ("--terrain-set", args.terrain_set != "paper")) if on]
     if given:
         parser.error(f"{' '.join(given)}: ARS options, not taken by "

@@ -1,0 +1,55 @@
+"""train --command-step (env.make_task's command_step): the command task's bound on a change of v_x^d, the
+first one from rest included, so a training can show the step from standing to 0.5 m/s."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from mjx_digit import env as envlib
+from mjx_digit import train
+from mjx_digit.config import EnvConfig
+
+
+def _draws(env_cfg, n=256):
+    env = envlib.Env("command", env=env_cfg)
+    keys = jax.random.split(jax.random.PRNGKey(0), n)
+    first = np.array([float(envlib._initial_command(env, k)[0]) for k in keys[:64]])
+    start = np.asarray(envlib._initial_command(env, keys[0]))
+    period = int(round(env_cfg.command_period / env.ctrl.control_dt))
+    later = np.array([np.asarray(envlib._next_command(env, start, period, k))[0] for k in keys]) - start[0]
+    return first, later
+
+
+def test_the_step_bounds_the_first_command_and_every_change():
+    lo, hi = EnvConfig().command_vx_range
+    _, _, _, info = envlib.make_task("command", "smoke", command_step=0.5)
+    cfg = info["config"]["env"]
+    assert cfg.command_dvx == 0.5
+    first, later = _draws(cfg)
+    assert first.min() >= lo and first.max() <= hi and first.max() > 0.4  # the step from rest reaches 0.5 m/s
+    assert np.abs(later).max() <= 0.5 + 1e-6 and np.abs(later).max() > 0.25
+    default_first, default_later = _draws(EnvConfig())
+    assert default_first.max() <= lo + EnvConfig().command_dvx + 1e-6
+    assert np.abs(default_later).max() <= EnvConfig().command_dvx + 1e-6
+    _, _, _, info = envlib.make_task("command", "smoke")
+    assert info["config"]["env"] == dataclasses.replace(cfg, command_dvx=EnvConfig().command_dvx)
+
+
+@pytest.mark.parametrize("task, step, words", [("slope", 0.5, "the slope task has none"),
+                                                 ("command", float("inf"), "must be a finite speed")])
+def test_make_task_refuses_a_step_it_cannot_use(task, step, words):
+    with pytest.raises(ValueError, match=words):
+        envlib.make_task(task, "smoke", command_step=step)
+
+
+def test_train_refuses_the_step_for_a_terrain_task(tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        train.main(["--task", "stair", "--preset", "smoke", "--command-step", "0.5", "--run-dir", str(tmp_path / "run"),
+                    "--compile-cache", ""])
+    assert e.value.code == 2 and "the stair task has none" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+    with pytest.raises(SystemExit) as e:
+        train.main(["--task", "command", "--command-step", "0", "--run-dir", str(tmp_path / "run")])
+    assert e.value.code == 2 and "must be > 0" in capsys.readouterr().err
