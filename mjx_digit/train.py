@@ -327,7 +327,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                      **({"ground": args.ground} if args.ground else {}),
                                                      **({"randomization": RandomizationConfig(enabled=True)}
                                                         if args.randomize is not False else {}),
-                                                     terrain_set=args.terrain_set, command_step=args.command_step)
+                                                     terrain_set=args.terrain_set,
+                                                     **({"command_step": args.command_step}
+                                                        if args.command_step is not None else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
