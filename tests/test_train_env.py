@@ -90,3 +90,22 @@ def test_warm_start_is_the_hand_tuned_policy():
                 ours = policy.act(np.asarray(state.M), obs, mean, std, offset_b, cfg, np, 0.1)
                 hand = policy.act(M0, obs, np.zeros(12), np.ones(12), policy.action_offset(task, cfg, EnvConfig().terrain_speed), cfg, np, 0.1)
                 np.testing.assert_allclose(ours, hand, atol=1e-5)
+
+
+@pytest.mark.timeout(600)
+def test_resume_refuses_another_command_step(trained, tmp_path, capsys):
+    """The command bound (train --command-step) is part of the run's record: resuming the default-bound run
+    with another one stops with exit 2 and leaves the run as it was."""
+    import shutil
+
+    from mjx_digit import train
+
+    run_dir = tmp_path / "run"
+    shutil.copytree(trained[0], run_dir)
+    before = (run_dir / "config.json").read_text()
+    assert json.loads(before)["run"]["env"]["env"]["command_dvx"] == EnvConfig().command_dvx
+    code = train.main(["--task", "command", "--preset", "smoke", "--iterations", "2", "--episode-seconds", "0.24",
+                       "--seed", "5", "--run-dir", str(run_dir), "--resume", "--command-step", "0.5",
+                       "--compile-cache", ""])
+    assert code == 2 and "another configuration" in capsys.readouterr().err
+    assert (run_dir / "config.json").read_text() == before
