@@ -9,6 +9,7 @@
 #   bash experiments/gpu_session.sh train slope@0 slope@1 # one task, two seeds side by side
 #   bash experiments/gpu_session.sh train slope slope+dense  # issue 15: the task's mask and the dense matrix
 #   bash experiments/gpu_session.sh train slope slope+fixed  # issue 15: with (the default) and without dynamics randomisation
+#   bash experiments/gpu_session.sh train command+bigstep+init  # issue 15: pi_command fine-tuned on command steps of 0.5 m/s
 #   bash experiments/gpu_session.sh train-all    # the same for the three tasks
 #   bash experiments/gpu_session.sh same-seed    # slope, seed 0, twice side by side for ${ITERATIONS:-3}
 #                                                # iterations: are the metrics identical (with each other
