@@ -217,8 +217,16 @@ class ControlConfig:
 # walking >= 1 m without a fall, at 0.14 / 0.22 / 0.26 m: flat 4/4/4; 0.3/0.05 4/4/4; 0.4/0.085 4/4/4;
 # 0.5/0.1 2/4/4; 0.5/0.125 0/4/4; 0.55/0.15 0/0/1; 0.5/-0.1 3/4/4; 0.55/-0.15 2/4/4 (0.16-0.20: between).
 # 0.22 is the lowest that walks every entry but the top one (BENCHMARKS.md "The stair swing height").
+# Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
+# 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
+# +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
+# the slope, and it leans further the longer the stance lasts. Shorter, earlier steps keep it more upright.
+# Native, 20 s: +25 deg 0/8 -> 12/12 (seeds 0, 1), and nothing lost on -25, -20, +-13 deg, train:slope, or
+# -13 deg / the varying slope under friction 0.5, +5 ms delay, mass +15 % (8 of 8 each; BENCHMARKS.md "Slope
+# step frequency"). The stairs already step at 2.5 Hz.
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
-TASK_CONTROL = {"slope": {"step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True}, "command": {"lateral_feedforward": 0.25},
+TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
+                "command": {"lateral_feedforward": 0.25},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 
