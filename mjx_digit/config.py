@@ -224,13 +224,9 @@ class ControlConfig:
 # Native, 20 s: +25 deg 0/8 -> 12/12 (seeds 0, 1), and nothing lost on -25, -20, +-13 deg, train:slope, or
 # -13 deg / the varying slope under friction 0.5, +5 ms delay, mass +15 % (8 of 8 each; BENCHMARKS.md "Slope
 # step frequency"). The stairs already step at 2.5 Hz.
-# The command task followed (same session, its matrix carried over the same way): at 2.0 Hz a step of v_x^d
-# from rest to 0.5 m/s sent 26 of 128 episodes running away backwards (the x action at its clip); at 2.5 Hz
-# 128 of 128 walk it, and no limit or target of pi_command got worse (BENCHMARKS.md "Slope step frequency"),
-# at the cost of slower tracking (0.37 m/s reached at 0.5, 0.42 at 2.0 Hz in the episodes that walked).
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
-                "command": {"step_frequency": 2.5, "lateral_feedforward": 0.25},
+                "command": {"lateral_feedforward": 0.25},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 
