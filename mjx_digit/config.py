@@ -221,9 +221,10 @@ class ControlConfig:
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
 # the slope, and it leans further the longer the stance lasts. Shorter, earlier steps keep it more upright.
-# Native, 20 s: +25 deg 0/8 -> 12/12 (seeds 0, 1), and nothing lost on -25, -20, +-13 deg, train:slope, or
-# -13 deg / the varying slope under friction 0.5, +5 ms delay, mass +15 % (8 of 8 each; BENCHMARKS.md "Slope
-# step frequency"). The stairs already step at 2.5 Hz.
+# Native, 16 x 20 s a point: +25 deg 0/32 -> 31/32, limits +22.0 / -25.3 -> +27.7 / -28.6 deg, every single
+# dynamics shift 16/16, bands, pushes and the gate unchanged, at 8-12 % more cost of transport and slower
+# tracking (BENCHMARKS.md "Slope step frequency"). The stairs already step at 2.5 Hz. The command task stays
+# at 2.0: at 2.5 it tracked commands worse (tried and reverted, same section).
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
                 "command": {"lateral_feedforward": 0.25},
