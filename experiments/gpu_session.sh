@@ -10,6 +10,7 @@
 #   bash experiments/gpu_session.sh train slope slope+dense  # issue 15: the task's mask and the dense matrix
 #   bash experiments/gpu_session.sh train slope slope+fixed  # issue 15: with (the default) and without dynamics randomisation
 #   bash experiments/gpu_session.sh train command+bigstep+init  # issue 15: pi_command fine-tuned on command steps of 0.5 m/s
+#   bash experiments/gpu_session.sh train stair+wide+init+long  # issue 15: episodes of LONG_SECONDS (default 12) instead of 7.5
 #   bash experiments/gpu_session.sh train-all    # the same for the three tasks
 #   bash experiments/gpu_session.sh same-seed    # slope, seed 0, twice side by side for ${ITERATIONS:-3}
 #                                                # iterations: are the metrics identical (with each other
@@ -99,11 +100,13 @@ case "$stage" in
                 case "$b" in *+wide*) n="${n}_wide" ;; esac
                 case "$b" in *+bigstep*) n="${n}_bigstep" ;; esac
                 case "$b" in *+init*) n="${n}_init" ;; esac
+                case "$b" in *+long*) n="${n}_long" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
     wide_of() { case "$1" in *+wide*) echo --terrain-set wide ;; esac; }
     step_of() { case "$1" in *+bigstep*) echo --command-step "${BIG_STEP:-0.5}" ;; esac; }
+    long_of() { case "$1" in *+long*) echo --episode-seconds "${LONG_SECONDS:-12}" ;; esac; }
     init_of() { case "$1" in *+init*) echo --init "experiments/policies/$(task_of "$1").npz" ;; esac; }
     rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
                 *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
@@ -132,7 +135,7 @@ case "$stage" in
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
-        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(step_of "$spec") $(init_of "$spec") \
+        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
         --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done
