@@ -1,0 +1,41 @@
+"""experiments/gpu_session.sh's run specs (TASK[+MODIFIER...][@SEED]) turn into the trainer's arguments and
+run names: checked with PYTHON=echo, so that each "training" prints the command line it was given."""
+
+import os
+import pathlib
+import subprocess
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _train_lines(tmp_path, *specs, **env):
+    runs, out = tmp_path / "runs", tmp_path / "out"
+    full_env = dict(os.environ, PYTHON="echo", OUT=str(out), RUNS=str(runs),
+                    MJX_DIGIT_COMPILE_CACHE=str(tmp_path / "cache"), **env)
+    subprocess.run(["bash", "experiments/gpu_session.sh", "train", *specs], cwd=ROOT, env=full_env, check=True,
+                   capture_output=True, text=True, timeout=120)
+    return {p.stem: p.read_text().split() for p in runs.glob("*.log")}
+
+
+def test_run_specs_map_to_trainer_arguments(tmp_path):
+    lines = _train_lines(tmp_path, "stair+wide+init+long", "command+bigstep+init@3", LONG_SECONDS="10")
+    assert set(lines) == {"stair_wide_init_long", "command_bigstep_init_seed3"}
+    stair, command = lines["stair_wide_init_long"], lines["command_bigstep_init_seed3"]
+
+    def value(args, flag):
+        return args[args.index(flag) + 1]
+
+    assert value(stair, "--task") == "stair" and value(stair, "--terrain-set") == "wide"
+    assert value(stair, "--episode-seconds") == "10"  # +long, LONG_SECONDS
+    assert value(stair, "--init") == "experiments/policies/stair.npz"
+    assert value(stair, "--run-dir").endswith("stair_wide_init_long")
+    assert value(command, "--task") == "command" and value(command, "--seed") == "3"
+    assert value(command, "--command-step") == "0.5"
+    assert "--episode-seconds" not in command  # without +long the preset's episode length stands
+    assert "--terrain-set" not in command
+
+
+def test_long_defaults_to_twelve_seconds(tmp_path):
+    lines = _train_lines(tmp_path, "stair+long")
+    args = lines["stair_long"]
+    assert args[args.index("--episode-seconds") + 1] == "12"
