@@ -72,8 +72,8 @@ def piece_index(ter: terrain.Terrain, x, cfg: TerrainConfig, xp=jnp):
     return xp.clip(k, 0.0, n_pieces(ter, cfg, xp) - 1.0)
 
 
-def piece(ter: terrain.Terrain, k, cfg: TerrainConfig, xp=jnp):
-    """(xa, xb, za, zb): piece k's extent along x and its surface height at both ends."""
+def piece_extent(ter: terrain.Terrain, k, cfg: TerrainConfig, xp=jnp):
+    """(xa, xb): piece k's extent along x."""
     family, p = xp.asarray(ter.family), xp.asarray(ter.params)
     x0, x_start, x_end = p[..., 0], cfg.x_start, cfg.x_start + cfg.length_x
     step = xp.where(p[..., 1] > 0, p[..., 1], 1.0)
@@ -84,7 +84,13 @@ def piece(ter: terrain.Terrain, k, cfg: TerrainConfig, xp=jnp):
     xb = xp.where(family == terrain.SLOPE, xp.where(k == 0, x0, x_end), xb)
     xa = xp.where(family == terrain.FLAT, x_start, xa)
     xb = xp.where(family == terrain.FLAT, x_end, xb)
-    xb = xp.maximum(xb, xa + 1e-3)
+    return xa, xp.maximum(xb, xa + 1e-3)
+
+
+def piece(ter: terrain.Terrain, k, cfg: TerrainConfig, xp=jnp):
+    """(xa, xb, za, zb): piece k's extent along x and its surface height at both ends."""
+    family, p = xp.asarray(ter.family), xp.asarray(ter.params)
+    xa, xb = piece_extent(ter, k, cfg, xp)
     za, zb = terrain.height(ter, xa, 0.0 * xa, xp), terrain.height(ter, xb, 0.0 * xb, xp)
     tread = k * p[..., 2]  # a stair tread is flat at k H (height() at xb would be the next tread's)
     za = xp.where(family == terrain.STAIRS, tread, za)
@@ -105,13 +111,19 @@ def piece_box(xa, xb, za, zb, cfg: TerrainConfig, xp=jnp):
     return pos, quat, size
 
 
+def window_pieces(ter: terrain.Terrain, foot_x, cfg: TerrainConfig, xp=jnp):
+    """(k, j): per foot the index of the piece under it and of its nearer neighbour (j may be -1 or n, no
+    piece); the window's boxes are a function of these alone."""
+    k = piece_index(ter, foot_x, cfg, xp)
+    xa, xb = piece_extent(ter, k, cfg, xp)
+    return k, xp.where(foot_x - xa < xb - foot_x, k - 1.0, k + 1.0)
+
+
 def window(ter: terrain.Terrain, foot_x, cfg: TerrainConfig, xp=jnp):
     """Boxes under the feet at world x `foot_x` (2,): (pos (2, 2, 3), quat (2, 2, 4), size (2, 2, 3)),
     rows the sides (BOX_GEOMS), columns the piece under the foot and its nearer neighbour."""
     n = n_pieces(ter, cfg, xp)
-    k = piece_index(ter, foot_x, cfg, xp)
-    xa, xb, _, _ = piece(ter, k, cfg, xp)
-    j = xp.where(foot_x - xa < xb - foot_x, k - 1.0, k + 1.0)
+    k, j = window_pieces(ter, foot_x, cfg, xp)
     valid = (j >= 0) & (j <= n - 1)
     out = []
     for idx, ok in ((k, None), (xp.clip(j, 0.0, n - 1.0), valid)):
@@ -163,12 +175,60 @@ def free_frames(m) -> None:
 
 def set_native_window(m, ter: terrain.Terrain, foot_x, cfg: TerrainConfig) -> None:
     """The same window in a native MjModel, in place (geom_aabb too: native MuJoCo's broadphase reads it;
-    the model must come from model.load_mj_model("boxes"), whose box frames are free)."""
-    ids = _box_ids(m).reshape(-1)
-    pos, quat, size = (np.asarray(a, np.float64).reshape(4, -1) for a in window(ter, np.asarray(foot_x, np.float64), cfg, np))
-    m.geom_pos[ids], m.geom_quat[ids], m.geom_size[ids] = pos, quat, size
-    m.geom_rbound[ids] = np.linalg.norm(size, axis=-1)
-    m.geom_aabb[ids, :3], m.geom_aabb[ids, 3:] = 0.0, size
+    the model must come from model.load_mj_model("boxes"), whose box frames are free). One call; an
+    episode's loop uses a NativeWindow, which does the same work once per change of the pieces."""
+    NativeWindow(m, ter, cfg).set(foot_x)
+
+
+_KEEP_MARGIN = 1e-9  # m (NativeWindow)
+
+
+class NativeWindow:
+    """The box window of one native MjModel on one terrain, moved at every control step of an episode.
+
+    What `set_native_window` writes, but cheap enough for every control step: the geom ids are looked up
+    once, and the boxes, a function of the pieces under the feet only (`window_pieces`), are computed by
+    `window` only when those pieces change (a few times per step taken) and reused from a table otherwise,
+    so an episode on the box ground costs about what one on the plane does (BENCHMARKS.md "Native
+    episodes on the box ground"). The boxes written are `window`'s, bit for bit."""
+
+    def __init__(self, m, ter: terrain.Terrain, cfg: TerrainConfig):
+        self.m, self.cfg = m, cfg
+        self.ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
+        self.ids = _box_ids(m).reshape(-1)
+        self.foot_ids = _geom_ids(m, [f"{s}_foot" for s in SIDES])
+        self._boxes: dict = {}  # (k, j) of both feet -> (pos, quat, size, rbound) of the four boxes
+        self._last = None  # the key written into the model last
+        self._keep = np.array([[np.inf, -np.inf]] * 2)  # per foot an x interval inside which its (k, j) holds
+
+    def feet_x(self, d) -> np.ndarray:
+        """World x (2,) of the foot geoms' centres in MjData `d` (feet_x)."""
+        return d.geom_xpos[self.foot_ids, 0]
+
+    def set(self, foot_x) -> None:
+        """Place the boxes under feet at world x `foot_x` (2,), as set_native_window does."""
+        foot_x = np.asarray(foot_x, np.float64)
+        x0, x1 = foot_x.tolist()
+        (a0, b0), (a1, b1) = self._keep.tolist()
+        if a0 < x0 < b0 and a1 < x1 < b1:  # both feet in the half piece they were in: nothing changes
+            return
+        k, j = window_pieces(self.ter, foot_x, self.cfg, np)
+        # the half of the piece (from its end to its middle) that keeps this (k, j), less a margin far
+        # above the rounding of piece_index and piece_extent, so that the shortcut never changes a key
+        xa, xb = piece_extent(self.ter, k, self.cfg, np)
+        mid = (xa + xb) / 2
+        self._keep = np.where((j < k)[:, None], np.stack([xa, mid], 1), np.stack([mid, xb], 1)) + [_KEEP_MARGIN, -_KEEP_MARGIN]
+        key = (*k.tolist(), *j.tolist())
+        if key == self._last:
+            return
+        boxes = self._boxes.get(key)
+        if boxes is None:
+            pos, quat, size = (np.asarray(a, np.float64).reshape(4, -1) for a in window(self.ter, foot_x, self.cfg, np))
+            boxes = self._boxes[key] = (pos, quat, size, np.linalg.norm(size, axis=-1))
+        m, ids = self.m, self.ids
+        m.geom_pos[ids], m.geom_quat[ids], m.geom_size[ids], m.geom_rbound[ids] = boxes
+        m.geom_aabb[ids, :3], m.geom_aabb[ids, 3:] = 0.0, boxes[2]
+        self._last = key
 
 
 def start_foot_x() -> np.ndarray:

@@ -147,6 +147,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     rate = np.asarray(command_rate, np.float64)
     goal = unbounded_goal(rate, np) if command_goal is None else np.asarray(command_goal, np.float64)  # env.reset's
     pushes = np.zeros((0, 4)) if pushes is None else np.asarray(pushes, np.float64).reshape(-1, 4)
+    pushes = pushes[pushes[:, 0] != 0]  # the padding rows (and any push of 0 N) push nothing
     # the stand baseline: the joint PD hold instead of the gait's command (the controller still observes)
     stand = gait.stand_command(ix, StandConfig()) if env.controller == "stand" else None
     ter = terrain.Terrain(np.asarray(ter.family), np.asarray(ter.params, np.float64))
@@ -157,9 +158,10 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     noise = None if dyn is None or not np.any(np.asarray(dyn.obs_noise)) else np.asarray(dyn.obs_noise, np.float64)
     rng = np.random.default_rng(np.frombuffer(np.asarray(qpos0, np.float64).tobytes(), np.uint32)) if noise is not None else None
     hold = gait.JointCommand(*(np.asarray(x, np.float64) for x in gait.stand_command(ix, StandConfig())))
-    boxes = env.ground == "boxes"  # the window of boxes under the feet moves every control step (ground.py)
-    if boxes:
-        ground.set_native_window(m, ter, ground.start_foot_x(), env.terrain_cfg)
+    # the window of boxes under the feet moves every control step (ground.py)
+    boxes = ground.NativeWindow(m, ter, env.terrain_cfg) if env.ground == "boxes" else None
+    if boxes is not None:
+        boxes.set(ground.start_foot_x())
     d = mujoco.MjData(m)
     d.qpos[:] = qpos0
     mujoco.mj_forward(m, d)
@@ -178,8 +180,8 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
         a = ctl.action
         work_abs = work_pos = 0.0
         force0 = disturbance.force(pushes, t * cfg.control_dt, robot.rpy[2], np) if log else None
-        if boxes:
-            ground.set_native_window(m, ter, ground.feet_x(m, d, np), env.terrain_cfg)
+        if boxes is not None:
+            boxes.set(boxes.feet_x(d))
         for i in range(n_sub):
             meas = state.measurement_from_mujoco(ix, d)
             if jc_new is not None:  # a command delay: the motors still hold the previous command (env.step)
@@ -193,7 +195,8 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
                 u = u * strength
             p_abs, p_pos = metrics.power(u, meas.motor_qd, np)
             work_abs, work_pos = work_abs + p_abs * dt, work_pos + p_pos * dt
-            d.xfrc_applied[ix.torso_body, 0:3] = disturbance.force(pushes, t * cfg.control_dt + i * dt, robot.rpy[2], np)
+            if len(pushes):
+                d.xfrc_applied[ix.torso_body, 0:3] = disturbance.force(pushes, t * cfg.control_dt + i * dt, robot.rpy[2], np)
             d.ctrl[ix.actuator] = u
             mujoco.mj_step(m, d)
         if jc_new is not None:

@@ -43,6 +43,29 @@ def test_the_boxes_under_each_foot_are_the_terrain_surface(spec):
     assert worst < 1e-6, worst
 
 
+@pytest.mark.parametrize("spec", SPECS)
+def test_an_episodes_moving_window_writes_exactly_what_a_fresh_one_does(spec):
+    """NativeWindow (the native episode's loop: geom ids looked up once, the boxes reused while the feet
+    stay on their half pieces) leaves the model, after every move, bit for bit as set_native_window does:
+    feet walking forward and back, across risers, midpoints and the field's ends."""
+    cached, fresh = model.load_mj_model("boxes"), model.load_mj_model("boxes")
+    t = terrain.parse_spec(spec, CFG)
+    win = ground.NativeWindow(cached, t, CFG)
+    ids = ground._box_ids(cached).reshape(-1)
+    xs = np.concatenate([np.linspace(-2.5, 15.0, 1500), np.linspace(15.0, -2.5, 700)])
+    exact = 0.5 + 0.1 * np.arange(-3, 40) if spec.startswith("stairs:0.4") else 0.5 + 0.3 * np.arange(-3, 40)
+    xs = np.concatenate([xs, exact, (exact[:-1] + exact[1:]) / 2])  # risers and tread middles, exactly
+    for i, x in enumerate(xs):
+        feet = np.array([x, xs[max(i - 37, 0)] + 0.05])
+        win.set(feet)
+        ground.set_native_window(fresh, t, feet, CFG)
+        for field in ("geom_pos", "geom_quat", "geom_size", "geom_rbound", "geom_aabb"):
+            np.testing.assert_array_equal(getattr(cached, field)[ids], getattr(fresh, field)[ids], err_msg=f"{field} at {feet}")
+    d = mujoco.MjData(cached)
+    mujoco.mj_kinematics(cached, d)
+    np.testing.assert_array_equal(win.feet_x(d), ground.feet_x(cached, d, np))
+
+
 def test_window_is_the_same_in_numpy_and_jax_and_never_recompiles():
     traces = []
 
