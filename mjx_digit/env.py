@@ -176,25 +176,26 @@ def _next_command(env: Env, command, t, key, rate=0.0, goal=None):
     return jnp.where((t > 0) & (t % period == 0), new, command)
 
 
-def _heading(command):
+def _heading(command, xp=jnp):
     """Unit vector of the commanded heading phi^d in the ground plane."""
-    return jnp.array([jnp.cos(command[2]), jnp.sin(command[2])])
+    return xp.stack([xp.cos(command[2]), xp.sin(command[2])])
 
 
-def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel):
-    """r_tp (terrain tasks) or r_ccp (command task) of Section IV-A, for one control step."""
+def reward(env: Env, robot: state.RobotState, command, d_pos, height_err, vel, xp=jnp):
+    """r_tp (terrain tasks) or r_ccp (command task) of Section IV-A, for one control step (xp-generic:
+    experiments/native_finetune.py scores native episodes with it)."""
     c = env.env
-    e_phi = gait.heading_error(command, robot.rpy[2], jnp)
+    e_phi = gait.heading_error(command, robot.rpy[2], xp)
     r = (
-        jnp.exp(-c.w_roll * robot.rpy[0] ** 2)
-        + jnp.exp(-c.w_pitch * robot.rpy[1] ** 2)
-        + jnp.exp(-c.w_yaw * e_phi**2)
-        + jnp.exp(-c.w_height * height_err**2)
+        xp.exp(-c.w_roll * robot.rpy[0] ** 2)
+        + xp.exp(-c.w_pitch * robot.rpy[1] ** 2)
+        + xp.exp(-c.w_yaw * e_phi**2)
+        + xp.exp(-c.w_height * height_err**2)
     )
     if env.task == "command":
-        e_v = jnp.linalg.norm(command[0:2] - vel[0:2])  # velocity in the heading frame vs (v_x^d, v_y^d)
-        return r + jnp.exp(-c.w_velocity * e_v**2)
-    progress = jnp.minimum(jnp.dot(d_pos[0:2], _heading(command)), c.progress_cap_speed * env.ctrl.control_dt)
+        e_v = xp.linalg.norm(command[0:2] - vel[0:2])  # velocity in the heading frame vs (v_x^d, v_y^d)
+        return r + xp.exp(-c.w_velocity * e_v**2)
+    progress = xp.minimum(xp.dot(d_pos[0:2], _heading(command, xp)), c.progress_cap_speed * env.ctrl.control_dt)
     return r + c.progress_weight * progress
 
 
