@@ -203,7 +203,7 @@ def main(argv=None) -> int:
                 raise FloatingPointError(f"iteration {it}: a non-finite return; state.json keeps iteration {it}")
             M, sigma, step_norm = ars_step(M, deltas, ret[:, 0].mean(1), ret[:, 1].mean(1), args.top, args.step_size)
             row = {"iteration": it + 1, "return_mean": float(ret.mean()), "return_max": float(ret.max()),
-                   "survived": float(np.mean([o[2] for o in out])), "distance_mean": float(np.mean([o[3] for o in out])),
+                   "survival_rate": float(np.mean([o[2] for o in out])), "distance_mean": float(np.mean([o[3] for o in out])),
                    "sigma_r": sigma, "step_norm": step_norm, "wall_s": time.perf_counter() - t0}
             rows.append(row)
             record = {**arg_record, "iterations_done": it + 1, "source_sha256": source_sha}
@@ -211,7 +211,7 @@ def main(argv=None) -> int:
             common.write_csv(args.out / "metrics.csv", rows)
             common.write_json(state_path, {"args": arg_record, "iteration": it + 1, "M": M.tolist(), "rows": rows})
             log(f"iteration {it + 1}: return {row['return_mean']:.1f} (max {row['return_max']:.1f}), survived "
-                f"{row['survived']:.2f}, distance {row['distance_mean']:.2f} m, sigma {sigma:.1f}, step {step_norm:.4f}, "
+                f"{row['survival_rate']:.2f}, distance {row['distance_mean']:.2f} m, sigma {sigma:.1f}, step {step_norm:.4f}, "
                 f"{row['wall_s']:.1f} s")
             if args.max_minutes is not None and time.perf_counter() - t_start > 60 * args.max_minutes:
                 log(f"--max-minutes {args.max_minutes} passed after iteration {it + 1}")
