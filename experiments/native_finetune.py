@@ -18,6 +18,10 @@ constants by `export.recontrol` is adapted to them).
   step M += alpha / (b sigma_R) sum over the b best directions of (r+ - r-) delta.
 - Deterministic by `--seed` (directions from NumPy's generator seeded by (seed, iteration), episodes from
   `evaluation.native_setup`'s keys), whatever `--workers`.
+- `--randomize`: every episode also under its own draw of the training's dynamics randomisation and push
+  (`config.RandomizationConfig`, `randomize.sample`), the same draw for all perturbations of the iteration,
+  as the MJX trainer's antithetic pairs share theirs. Without it the dynamics are the model's: a policy
+  fine-tuned so loses the robustness the randomised GPU training gave it (BENCHMARKS.md).
 - After every iteration the state (M, iteration, the metrics rows) is written atomically to `state.json`, the
   metrics to `metrics.csv` and the current policy to `policy.npz` (`export.export_policy`: loadable by
   `evaluate`, `deploy.Controller.from_npz`; its config JSON records the fine-tune: arguments, source file's
@@ -49,7 +53,7 @@ import common  # noqa: E402
 from mjx_digit import cli_args  # noqa: E402
 
 NAME = "native_finetune"
-ARG_KEYS = ("policy", "terrain", "seconds", "directions", "top", "episodes", "step_size", "noise", "seed")
+ARG_KEYS = ("policy", "terrain", "seconds", "directions", "top", "episodes", "step_size", "noise", "seed", "randomize")
 
 
 def episode_return(env, logs, qpos0) -> float:
@@ -70,16 +74,34 @@ def episode_return(env, logs, qpos0) -> float:
     return total
 
 
+def randomized(m, episode_seed: int, e: int):
+    """(model, dynamics, pushes) of episode e under the training's randomisation (config.RandomizationConfig:
+    randomize.sample and sample_pushes, one draw, as the MJX trainer's rollouts have), from a key of the
+    episode's own: every perturbation of an iteration meets the same draw."""
+    import jax
+
+    from mjx_digit import env as envlib, randomize
+    from mjx_digit.config import RandomizationConfig
+
+    k_dyn, k_push = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(episode_seed), envlib.DYNAMICS_STREAM + e))
+    cfg = RandomizationConfig()
+    draw = jax.device_get(randomize.sample(k_dyn, 1, cfg, m.nbody, m.nv, envlib.OBS_SCALE_PRIOR))
+    dyn = randomize.Dynamics(*(np.asarray(x)[0] for x in draw))
+    pushes = np.asarray(jax.device_get(randomize.sample_pushes(k_push, 1, cfg)))[0]
+    return randomize.apply_native(m, dyn), dyn, pushes
+
+
 def play(job) -> tuple[float, float, bool, float]:
     """One native episode of a perturbed matrix: (return, live steps, survived, distance). Top level for
     the process pool."""
     from mjx_digit import evaluation, rollout
 
-    policy_path, terrain_spec, seconds, episode_seed, e, M = job
+    policy_path, terrain_spec, seconds, episode_seed, e, M, randomize = job
     ne = evaluation.native_setup(policy_path, evaluation.Scenario(terrain=terrain_spec), seconds, seed=episode_seed, e=e)
+    m, dyn, pushes = randomized(ne.m, episode_seed, e) if randomize else (ne.m, ne.dyn, ne.pushes)
     walker = ne.walker._replace(M=np.asarray(M, np.float32))
-    acc, logs = rollout.native_episode(ne.m, ne.env, walker, ne.qpos0, ne.terrain, ne.command, ne.command_rate, ne.pushes,
-                                       log=True, dyn=ne.dyn, command_goal=ne.command_goal)
+    acc, logs = rollout.native_episode(m, ne.env, walker, ne.qpos0, ne.terrain, ne.command, ne.command_rate, pushes,
+                                       log=True, dyn=dyn, command_goal=ne.command_goal)
     survived = not bool(acc.fell) and int(acc.steps) == ne.env.n_control
     return episode_return(ne.env, logs, ne.qpos0), float(acc.steps), survived, float(acc.distance)
 
@@ -157,6 +179,9 @@ def main(argv=None) -> int:
     p.add_argument("--iterations", type=cli_args.positive_int, default=100)
     p.add_argument("--max-minutes", type=cli_args.positive, default=None, help="stop after the iteration that passes this")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--randomize", action="store_true",
+                   help="each episode under its own draw of the training's dynamics randomisation and push "
+                        "(config.RandomizationConfig), shared by all perturbations of the iteration")
     p.add_argument("--workers", type=cli_args.positive_int, default=2)
     p.add_argument("--out", type=pathlib.Path, required=True)
     p.add_argument("--resume", action="store_true", help="continue from OUT/state.json (same arguments)")
@@ -195,7 +220,7 @@ def main(argv=None) -> int:
             deltas = directions(args.seed, it, mask, K)
             episode_seed = args.seed * 1_000_003 + it
             specs = episode_terrains(args.seed, it, args.terrain, E)
-            jobs = [(args.policy, specs[e], args.seconds, episode_seed, e, M + sign * args.noise * deltas[k])
+            jobs = [(args.policy, specs[e], args.seconds, episode_seed, e, M + sign * args.noise * deltas[k], args.randomize)
                     for k in range(K) for sign in (1.0, -1.0) for e in range(E)]
             out = pmap(play, jobs, chunksize=1)
             ret = np.array([o[0] for o in out]).reshape(K, 2, E)

@@ -73,6 +73,26 @@ def test_a_native_episodes_return_counts_its_live_steps():
     assert half < full and cut < full and cut > half  # a step that falls still counts; nothing after it
 
 
+def test_randomised_episodes_are_the_episodes_own_draw_and_shared_by_every_perturbation():
+    """--randomize: an episode's dynamics and push come from its (seed, episode) alone, so the plus and minus
+    perturbations (and every direction) meet the same draw; different episodes draw differently; the draw
+    changes what the robot does."""
+    ne = evaluation.native_setup(STAIR, evaluation.Scenario(terrain="stairs:0.4,0.085"), 0.6, seed=3)
+    m1, d1, p1 = nft.randomized(ne.m, 3, 0)
+    m2, d2, p2 = nft.randomized(ne.m, 3, 0)
+    _, d3, _ = nft.randomized(ne.m, 3, 1)
+    for a, b, c in zip(d1, d2, d3):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(d1.mass_scale, d3.mass_scale) and not np.array_equal(d1.mass_scale, np.ones_like(d1.mass_scale))
+    np.testing.assert_array_equal(p1, p2)
+    np.testing.assert_allclose(m1.body_mass, ne.m.body_mass * d1.mass_scale)
+    assert m1.pair_friction[0, 0] == np.float32(d1.friction) != ne.m.pair_friction[0, 0]
+    src = export.read_npz(STAIR)
+    job = (STAIR, "stairs:0.4,0.085", 0.6, 3, 0, src["M"], True)
+    assert nft.play(job) == nft.play(job)
+    assert nft.play(job)[0] != nft.play(job[:-1] + (False,))[0]
+
+
 def _run(out, *extra, iterations=2, policy=STAIR):
     argv = ["--policy", policy, "--terrain", "stairs:0.4,0.085", "--terrain", "flat", "--seconds", "0.6",
             "--directions", "2", "--top", "1", "--episodes", "2", "--iterations", str(iterations), "--workers", "1",
@@ -96,7 +116,7 @@ def test_a_run_resumes_to_the_same_matrix_and_exports_a_loadable_policy(tmp_path
     np.testing.assert_array_equal(pol.walker.mean, src["obs_mean"])
     deploy.Controller.from_npz(path)
     record = json.loads(str(export.read_npz(path)["config"]))["native_finetune"]
-    assert record["iterations_done"] == 2 and record["terrain"] == ["stairs:0.4,0.085", "flat"]
+    assert record["iterations_done"] == 2 and record["terrain"] == ["stairs:0.4,0.085", "flat"] and not record["randomize"]
     rows = (tmp_path / "straight" / "metrics.csv").read_text().splitlines()
     assert rows[0].startswith("iteration,") and len(rows) == 3
 
