@@ -154,6 +154,7 @@ def _check(args) -> dict:
     if pol.task == "command":
         common.fail("the command task's reward (r_ccp) needs the velocity estimate, which native step logs do not carry; "
                     "fine-tune a terrain policy (slope, stair)")
+    args.terrain = args.terrain or [f"train:{pol.task}-wide"]
     for spec in args.terrain:
         try:
             evaluation.Scenario(terrain=spec).check()
@@ -169,7 +170,7 @@ def main(argv=None) -> int:
     p.add_argument("--policy", required=True, help="the exported linear policy to start from (.npz)")
     p.add_argument("--terrain", action="append", default=None,
                    help="terrain spec of the episodes (terrain.parse_spec, train:...); repeated: each iteration's E "
-                        "episodes each draw one of them (default: train:stair-wide)")
+                        "episodes each draw one of them (default: the task's wide training set, train:TASK-wide)")
     p.add_argument("--seconds", type=cli_args.positive, default=12.0, help="simulated seconds per episode")
     p.add_argument("--directions", type=cli_args.positive_int, default=8)
     p.add_argument("--top", type=cli_args.positive_int, default=4)
@@ -187,7 +188,6 @@ def main(argv=None) -> int:
     p.add_argument("--resume", action="store_true", help="continue from OUT/state.json (same arguments)")
     p.add_argument("--json", action="store_true", help="print only the final summary, as JSON, on stdout")
     args = p.parse_args(argv)
-    args.terrain = args.terrain or ["train:stair-wide"]
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
     source = _check(args)
     mask = np.asarray(source["mask"], bool)
