@@ -91,6 +91,16 @@ def main(argv=None) -> int:
     if not os.path.isfile(args.policy):
         print(f"error: no policy file {args.policy!r}", file=sys.stderr)
         return 2
+    if args.out:  # its folder made (or refused) before the minutes of measurement, not after them
+        try:
+            os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+        except OSError as error:
+            print(f"error: --out {args.out!r}: cannot make its folder ({error})", file=sys.stderr)
+            return 2
+        if os.path.isdir(args.out):
+            print(f"error: --out {args.out!r} is a folder; give a file name (e.g. {os.path.join(args.out, 'gate.json')})",
+                  file=sys.stderr)
+            return 2
     cfg = GateConfig(args.episodes, args.seconds, args.min_success, args.max_gap)
     try:
         verdict = check(args.policy, cfg, seed=args.seed, workers=args.workers, max_batch=args.max_batch)

@@ -52,7 +52,7 @@ def test_train_gate_writes_the_verdict_into_the_run_dir(monkeypatch, tmp_path, c
 
 
 def test_the_committed_command_policy_passes_a_short_gate_in_both_simulators(tmp_path):
-    out = tmp_path / "gate.json"
+    out = tmp_path / "not_yet" / "gate.json"  # --out's folder is made (session 28 lost a gate's minutes to it)
     p = subprocess.run([sys.executable, "-m", "mjx_digit.gate", COMMAND, "--episodes", "2", "--seconds", "1.5",
                         "--workers", "1", "--max-batch", "16", "--json", "--out", str(out)],
                        capture_output=True, text=True, cwd=REPO, timeout=600)
@@ -62,6 +62,17 @@ def test_the_committed_command_policy_passes_a_short_gate_in_both_simulators(tmp
     for b in gate.BACKENDS:
         assert v["backends"][b]["success_rate"] == 1.0 and v["backends"][b]["distance_m_mean"] > 0.05
     assert np.isclose(v["backends"]["mjx"]["distance_m_mean"], v["backends"]["mujoco"]["distance_m_mean"], atol=0.1)
+
+
+def test_an_out_that_is_a_folder_is_refused_before_measuring(monkeypatch, tmp_path, capsys):
+    def measured(*a, **k):
+        raise AssertionError("measured although --out cannot be written")
+    monkeypatch.setattr(evaluation, "run", measured)
+    assert gate.main([COMMAND, "--episodes", "1", "--seconds", "0.5", "--out", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    (tmp_path / "file").write_text("x")
+    assert gate.main([COMMAND, "--episodes", "1", "--seconds", "0.5", "--out", str(tmp_path / "file" / "g.json")]) == 2
+    assert "cannot make its folder" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("make, message", [
