@@ -76,18 +76,16 @@ def episode_return(env, logs, qpos0) -> float:
 
 def randomized(m, episode_seed: int, e: int):
     """(model, dynamics, pushes) of episode e under the training's randomisation (config.RandomizationConfig:
-    randomize.sample and sample_pushes, one draw, as the MJX trainer's rollouts have), from a key of the
+    randomize.draw, one draw, as the MJX trainer's rollouts make theirs), from a key of the
     episode's own: every perturbation of an iteration meets the same draw."""
     import jax
 
     from mjx_digit import env as envlib, randomize
     from mjx_digit.config import RandomizationConfig
 
-    k_dyn, k_push = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(episode_seed), envlib.DYNAMICS_STREAM + e))
-    cfg = RandomizationConfig()
-    draw = jax.device_get(randomize.sample(k_dyn, 1, cfg, m.nbody, m.nv, envlib.OBS_SCALE_PRIOR))
-    dyn = randomize.Dynamics(*(np.asarray(x)[0] for x in draw))
-    pushes = np.asarray(jax.device_get(randomize.sample_pushes(k_push, 1, cfg)))[0]
+    key = jax.random.fold_in(jax.random.PRNGKey(episode_seed), envlib.DYNAMICS_STREAM + e)
+    dyn, pushes = jax.device_get(randomize.draw(key, 1, RandomizationConfig(), m.nbody, m.nv, envlib.OBS_SCALE_PRIOR))
+    dyn, pushes = randomize.Dynamics(*(np.asarray(x)[0] for x in dyn)), np.asarray(pushes)[0]
     return randomize.apply_native(m, dyn), dyn, pushes
 
 

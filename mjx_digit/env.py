@@ -415,9 +415,7 @@ def make_rollout_fn(env: Env, offset):
         keys = jnp.concatenate([keys, keys])
         mx_b, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
         if rnd.enabled:  # every pair of antithetic members its own dynamics and push (randomize.py)
-            k_dyn, k_push = jax.random.split(jax.random.fold_in(key, DYNAMICS_STREAM))
-            dyn = randomize.sample(k_dyn, half, rnd, mx.nbody, mx.nv, OBS_SCALE_PRIOR)
-            pushes = randomize.sample_pushes(k_push, half, rnd)
+            dyn, pushes = randomize.draw(jax.random.fold_in(key, DYNAMICS_STREAM), half, rnd, mx.nbody, mx.nv, OBS_SCALE_PRIOR)
             dyn, pushes = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), (dyn, pushes))
             one = lambda m, M, k, t, dy, pu: episode(env, m, M, mean, std, member_offset, k, t, pushes=pu, dyn=dy)  # noqa: E731
             st = jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0))(mx_b, M_batch, keys, ters, dyn, pushes)

@@ -89,6 +89,14 @@ def sample_pushes(key, n: int, cfg: RandomizationConfig):
     return jnp.stack([force, jnp.full((n,), cfg.push_seconds), direction, start], axis=-1)[:, None, :]
 
 
+def draw(key, n: int, cfg: RandomizationConfig, n_body: int, n_dof: int, obs_scale):
+    """n episodes' randomisation from one key: (sample's Dynamics, sample_pushes' pushes), the dynamics and
+    the push from the key's two halves. The MJX trainer's rollouts (env) and the native fine-tune
+    (experiments/native_finetune.py) both draw so."""
+    k_dyn, k_push = jax.random.split(key)
+    return sample(k_dyn, n, cfg, n_body, n_dof, obs_scale), sample_pushes(k_push, n, cfg)
+
+
 # ---------------------------------------------------------------------------------------------------
 # A fixed shift of the dynamics, for evaluation (Scenario.dynamics, `evaluate --dynamics`)
 

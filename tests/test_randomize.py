@@ -11,6 +11,19 @@ from mjx_digit.config import EnvConfig, RandomizationConfig
 CFG = RandomizationConfig(enabled=True)
 
 
+def test_an_episodes_draw_is_its_dynamics_and_push_from_the_keys_two_halves():
+    """randomize.draw, which the MJX trainer and the native fine-tune share: the same numbers as sample and
+    sample_pushes on the two halves of its key (so neither path's draws moved when it was factored out)."""
+    key = jax.random.fold_in(jax.random.PRNGKey(7), E.DYNAMICS_STREAM)
+    dyn, pushes = randomize.draw(key, 5, CFG, 30, 40, E.OBS_SCALE_PRIOR)
+    k_dyn, k_push = jax.random.split(key)
+    want = randomize.sample(k_dyn, 5, CFG, 30, 40, E.OBS_SCALE_PRIOR)
+    for a, b in zip(dyn, want):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(pushes, randomize.sample_pushes(k_push, 5, CFG))
+    assert pushes.shape == (5, 1, 4) and dyn.mass_scale.shape == (5, 30)
+
+
 def test_draws_stay_in_their_ranges_and_differ_per_member():
     m = model.load_mj_model("flat")
     dyn = jax.device_get(randomize.sample(jax.random.PRNGKey(0), 64, CFG, m.nbody, m.nv, E.OBS_SCALE_PRIOR))
