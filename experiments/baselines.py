@@ -5,8 +5,7 @@
     python experiments/baselines.py all      [...]                                          # both, in turn
 
 `train` runs every trainer of TRAINERS on the slope task, one after another on the one device, each through
-`python -m mjx_digit.train` with the same time cap (brax's ARS takes no time cap: it gets an env-step budget,
-BRAX_ARS_STEPS scaled to --minutes), into `runs/<out's name>/NAME/`, and copies each exported policy to `<out>/policies/NAME.npz`
+`python -m mjx_digit.train` with the same time cap (--minutes, counted from launch, compilation included), into `runs/<out's name>/NAME/`, and copies each exported policy to `<out>/policies/NAME.npz`
 and its metrics.csv to `<out>/NAME_metrics.csv`.
 From each run's metrics.csv: wall-clock and env steps to the first evaluation with >= 90 % survival on the
 slope training set (PPO, brax-ARS: brax's evaluation of the deterministic policy on the training
@@ -45,16 +44,6 @@ TRAINERS = {
     "brax-ars-default": ("brax-ars", "default", "smoke"),
     "brax-ars-batch": ("brax-ars", "full", "smoke"),
 }
-# brax-ARS's env-step budgets (it takes no time cap): guesses of what fits the other trainers' 7.5 minutes on
-# one GPU (brax's defaults roll out 120 episodes at a time, so each step is latency-bound), not measured yet,
-# scaled by --minutes / 7.5 (brax_ars_steps). Session 13 gave brax-ars-default the full 20 M in a 400 s call
-# (H200): it had not ended when the call did, and nothing of it came back.
-BRAX_ARS_STEPS = {"brax-ars-default": 20_000_000, "brax-ars-batch": 60_000_000}
-
-
-def brax_ars_steps(name: str, minutes: float) -> int:
-    """brax-ARS's env-step budget for a time cap of `minutes` (BRAX_ARS_STEPS is for 7.5)."""
-    return max(1, int(round(BRAX_ARS_STEPS[name] * minutes / 7.5)))
 SURVIVAL = 0.9
 FOLDER = "baselines"
 LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, joint space (brax)",
@@ -65,7 +54,7 @@ LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, 
 def build_parser():
     p = common.parser("baselines", __doc__)
     p.add_argument("stage", choices=("train", "evaluate", "all"))
-    p.add_argument("--minutes", type=float, default=7.5, help="time cap of each training (ARS, PPO)")
+    p.add_argument("--minutes", type=float, default=7.5, help="time cap of each training, from launch")
     p.add_argument("--trainers", default=",".join(TRAINERS), help=f"comma list of {', '.join(TRAINERS)}")
     p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="evaluate: episodes per scenario (full 16, quick 2)")
     p.add_argument("--seconds", type=cli_args.positive, default=None, help="evaluate: episode seconds (full 20, quick 4)")
@@ -144,18 +133,14 @@ def train(args, out: pathlib.Path) -> dict:
             shutil.rmtree(run_dir)  # a fresh run: the comparison is of launch-to-policy times
         cmd = [sys.executable, "-m", "mjx_digit.train", "--algo", algo, "--task", "slope", "--preset", preset,
                "--run-dir", str(run_dir), "--seed", str(args.seed)]
-        if algo == "brax-ars":
-            cmd += [] if args.quick else ["--timesteps", str(brax_ars_steps(name, args.minutes))]
-        else:
-            cmd += ["--max-minutes", str(args.minutes)] + ([] if args.quick or algo != "ars" else ["--iterations", "1000"])
+        # the same time cap for every trainer (brax's ARS: its preset's num_timesteps is only an upper bound)
+        cmd += ["--max-minutes", str(args.minutes)] + ([] if args.quick or algo != "ars" else ["--iterations", "1000"])
         t0 = time.perf_counter()
         with open(out / f"{name}.log", "w") as log:
             rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
         wall = time.perf_counter() - t0
         entry = {"algo": algo, "preset": preset, "command": " ".join(cmd[1:]), "exit_code": rc, "launch_to_end_s": wall,
-                 # its own cap (trainers may run in separate calls); brax-ARS: the minutes its step budget was scaled to
-                 "minutes": None if algo == "brax-ars" else args.minutes,
-                 **({"budget_minutes": args.minutes} if algo == "brax-ars" else {})}
+                 "minutes": args.minutes}  # its own cap: trainers may run in separate calls
         src = run_dir / "policy.npz"
         if rc == 0 and src.exists():
             shutil.copy(src, pols / f"{name}.npz")
@@ -238,7 +223,7 @@ def report(results_root) -> str:
     lines = ["## Baselines: joint-space PPO and brax's ARS beside ours (Section V-A)", ""]
     tr = json.load(open(d / "training.json")) if (d / "training.json").exists() else None
     if tr:
-        lines += ["Training on the slope task, each capped at its minutes (brax ARS: an env-step budget):", "",
+        lines += ["Training on the slope task, each capped at its minutes from launch (older brax-ARS records: an env-step budget):", "",
                   "| trainer | cap (min) | parameters | to >= 90 % survival (s) | env steps then | final survival | launch to end (s) |",
                   "|---|---|---|---|---|---|---|"]
         for name, e in tr["trainers"].items():
@@ -246,7 +231,7 @@ def report(results_root) -> str:
             reached = _f(ts.get('wall_s'), 0) if ts.get('reached') else 'not reached'
             if e.get("exit_code"):  # a trainer that crashed is not one that failed to learn
                 reached += f" (the run failed: exit {e['exit_code']}, `{name}.log`)"
-            cap = e.get("minutes", tr.get("minutes")) if e.get("algo") != "brax-ars" else None  # older records: one cap for all
+            cap = e.get("minutes", tr.get("minutes"))  # older records: one cap for all; brax-ARS's then None (a step budget)
             lines.append(f"| {LABEL.get(name, name)} | {_f(cap, 1) if cap else '-'} | {e.get('parameters', '-')} | {reached} | "
                          f"{ts.get('env_steps') or '-'} | {_f(ts.get('final_survival'))} | {_f(e['launch_to_end_s'], 0)} |")
         lines.append("")

@@ -12,9 +12,13 @@ checkpoints and an exported policy.npz.
   (checkpointed, exported).
 - brax-ARS: a dense linear policy from zero on the paper's 12 observations and 5 actions, exported as one
   of our linear policies (export.py: mask all true), so every evaluation and the robot's controller run
-  it. brax's ARS hands its parameters out only at the end and takes none to start from: no checkpoints,
-  no time budget (give --timesteps), and `--resume` of an unfinished run starts it again from zero (said
-  on stderr); a finished run is left as it is.
+  it. brax's ARS returns its parameters only at the end, but hands them to its evaluator at every
+  evaluation: `_EvaluatedParams` keeps that copy, so policy.npz is exported at every evaluation (as PPO's)
+  and `--max-minutes` stops after the evaluation that passes the budget, like PPO's. It takes no
+  parameters to start from, so `--resume` of an unfinished run starts it again from zero (said on stderr;
+  the previous run's last export stays until the new run's first evaluation replaces it); a finished run
+  is left as it is. Its presets give an evaluation every `eval_every` env steps (brax's num_evals is
+  num_timesteps // eval_every), so a time-capped run is evaluated as often as a short one.
 """
 
 from __future__ import annotations
@@ -208,8 +212,6 @@ def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, res
         settings["num_timesteps"] = int(timesteps)
     seconds = settings.pop("episode_seconds")
     seconds = seconds if episode_seconds is None else episode_seconds
-    if algo == "brax-ars" and max_seconds is not None:
-        raise BaselineError("brax's ARS hands out its policy only at the end: a time budget would lose it; give --timesteps")
     controller = "joint" if algo == "ppo" else "walk"
     benv = brax_env.DigitEnv(task, controller=controller, ground=ground, episode_seconds=seconds)
     env = benv.env
@@ -245,7 +247,8 @@ def run(algo: str, task: str, run_dir: str, preset_name: str, seed: int = 0, res
         if resume and not status.get("finished"):
             print(f"note: {run_dir}: brax's ARS cannot continue a run (it takes no starting parameters): starting it "
                   "again from zero", file=sys.stderr)
-        steps = _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, check_obs, stream)
+        steps = _run_brax_ars(benv, settings, run_dir, seed, started, max_seconds, config_json, policy_path, check_obs,
+                              stream)
     finished = steps >= settings["num_timesteps"]
     runlog.write_json_atomic(status_path, {"finished": finished, "env_steps": steps, "num_timesteps": settings["num_timesteps"],
                                "wall_s": round(time.perf_counter() - started, 3)})
@@ -280,13 +283,71 @@ def _run_ppo(benv, settings, run_dir, seed, resume, started, max_seconds, config
     return done["steps"]
 
 
-def _run_brax_ars(benv, settings, run_dir, seed, started, config_json, policy_path, check_obs, stream) -> int:
+class _EvaluatedParams:
+    """While active, keeps the (normaliser, policy) parameters brax's evaluator is given (acting.Evaluator.
+    run_evaluation, called by brax's ARS with concrete arrays just before its progress_fn): the only place
+    brax's ARS shows its parameters before it ends."""
+
+    def __init__(self):
+        self.params = None
+
+    def __enter__(self):
+        from brax.training import acting
+
+        self._cls, self._original = acting.Evaluator, acting.Evaluator.run_evaluation
+        keep = self
+
+        def run_evaluation(evaluator, policy_params, *args, **kwargs):
+            keep.params = policy_params
+            return keep._original(evaluator, policy_params, *args, **kwargs)
+
+        self._cls.run_evaluation = run_evaluation
+        return self
+
+    def __exit__(self, *exc):
+        self._cls.run_evaluation = self._original
+        return False
+
+
+def _run_brax_ars(benv, settings, run_dir, seed, started, max_seconds, config_json, policy_path, check_obs, stream) -> int:
     _brax_compat()
     from brax.training.agents.ars import train as brax_ars
 
-    log = _Log(run_dir, 0, started, None, stream)
-    make_policy, params, _ = brax_ars.train(benv, episode_length=benv.episode_length, seed=seed, progress_fn=log, **settings)
-    export_linear(policy_path, make_policy, params, settings["normalize_observations"], benv.env, benv.offset, benv.env.task,
-                  config_json, check_obs)
+    log = _Log(run_dir, 0, started, max_seconds, stream)
+    done = {"steps": 0}
+    normalized = settings["normalize_observations"]
+
+    def on_eval(steps, metrics):
+        # export first, then log (which stops past the budget): the policy of every logged row is on disk
+        if "eval/episode_reward" in metrics and kept.params is not None:
+            export_linear(policy_path, make_inference, kept.params, normalized, benv.env, benv.offset, benv.env.task,
+                          config_json, check_obs)
+            done["steps"] = int(steps)
+        log(steps, metrics)
+
+    from brax.training.agents.ars import networks as ars_networks
+
+    # brax's inference function for its parameters, built as brax's ARS builds it (the export's check)
+    network = ars_networks.make_policy_network(
+        observation_size=policy.OBS_DIM, action_size=policy.ACTION_DIM,
+        preprocess_observations_fn=_normalize_fn(normalized))
+    make_inference = ars_networks.make_inference_fn(network)
+    kwargs = dict(settings)  # evaluations at a fixed env-step spacing, whatever the budget
+    kwargs["num_evals"] = max(1, kwargs["num_timesteps"] // int(kwargs.pop("eval_every")))
+    try:
+        with _EvaluatedParams() as kept:
+            make_policy, params, _ = brax_ars.train(benv, episode_length=benv.episode_length, seed=seed, progress_fn=on_eval,
+                                                    **kwargs)
+    except _OutOfTime:
+        stream.write(f"stopped after the evaluation past the time budget ({max_seconds:.0f} s); policy of that evaluation "
+                     "exported\n")
+        return done["steps"]
+    export_linear(policy_path, make_policy, params, normalized, benv.env, benv.offset, benv.env.task, config_json, check_obs)
     rows = list(csv.DictReader(open(log.path))) if os.path.exists(log.path) else []
     return int(float(rows[-1]["env_steps"])) if rows else settings["num_timesteps"]
+
+
+def _normalize_fn(normalized: bool):
+    from brax.training.acme import running_statistics
+
+    return running_statistics.normalize if normalized else (lambda x, y: x)

@@ -224,7 +224,17 @@ def test_ppo_resume_continues_from_the_checkpoint(ppo_run, capsys):
 
 
 def test_brax_ars_exports_one_of_our_linear_policies(tmp_path):
-    path = baselines.run("brax-ars", "slope", str(tmp_path / "ars"), "smoke")
+    run_dir = tmp_path / "ars"
+    # a time cap brax's ARS does not have: stopped after its first evaluation, whose policy is exported
+    path = baselines.run("brax-ars", "slope", str(run_dir), "smoke", timesteps=4000, max_seconds=1e-3)
+    rows = list(csv.DictReader(open(run_dir / "metrics.csv")))
+    status = json.load(open(run_dir / "status.json"))
+    assert len(rows) == 1 and not status["finished"] and status["env_steps"] == int(rows[0]["env_steps"]) < 4000
+    capped = export.load_policy(path, expected_model_sha256=model_sha256())
+    assert capped.mask.all() and np.isfinite(capped.M).all() and np.abs(capped.M).max() > 0  # one update made
+    # --resume cannot continue brax's ARS: it starts again, here to the end of a 400-step budget
+    path = baselines.run("brax-ars", "slope", str(run_dir), "smoke", timesteps=400, resume=True)
+    assert json.load(open(run_dir / "status.json"))["finished"]
     pol = export.load_policy(path, expected_model_sha256=model_sha256())
     assert pol.mask.all() and pol.M.shape == (5, 12)  # dense, from zero
     assert np.isfinite(pol.M).all()
@@ -239,8 +249,6 @@ def test_train_cli_refuses_what_a_baseline_cannot_do(tmp_path, capsys):
     assert "--iterations" in capsys.readouterr().err
     assert pytest.raises(SystemExit, main, "--algo", "ppo", "--dense", "--randomize").value.code == 2
     assert "--randomize --dense: ARS options" in capsys.readouterr().err
-    assert main("--algo", "brax-ars", "--max-minutes", "1", "--run-dir", str(tmp_path / "a")) == 2
-    assert "--timesteps" in capsys.readouterr().err
     assert main("--algo", "ppo", "--resume", "--run-dir", str(tmp_path / "missing")) == 2
     assert "holds no run" in capsys.readouterr().err
     assert pytest.raises(SystemExit, main, "--timesteps", "10").value.code == 2
@@ -278,13 +286,6 @@ def test_parameters_counts_what_each_trainer_learns(tmp_path):
     exp = _experiment()
     assert exp.parameters(str(POLICIES / "slope.npz")) == int(export.load_policy(str(POLICIES / "slope.npz")).mask.sum())
     assert exp.parameters(_write_mlp(tmp_path / "p.npz")) == 49 * 64 + 64 + 64 * 64 + 64 + 64 * 24 + 24
-
-
-def test_brax_ars_budget_follows_the_time_cap():
-    exp = _experiment()
-    assert exp.brax_ars_steps("brax-ars-default", 7.5) == exp.BRAX_ARS_STEPS["brax-ars-default"]
-    assert exp.brax_ars_steps("brax-ars-default", 3.0) == 8_000_000  # a shorter call, a smaller budget
-    assert exp.brax_ars_steps("brax-ars-batch", 15.0) == 2 * exp.BRAX_ARS_STEPS["brax-ars-batch"]
 
 
 def test_baselines_report_and_bad_trainer(tmp_path):
