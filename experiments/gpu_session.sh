@@ -222,7 +222,11 @@ print("M identical" if np.array_equal(a, b) else f"M differs by up to {abs(a - b
     # brax-ARS call was cut short before experiments/baselines.py copied its log, and nothing of it came back
     pack_baselines() {
       mkdir -p "$res/live"
-      for d in runs/baselines/*/; do [ -f "$d/metrics.csv" ] && cp "$d/metrics.csv" "$res/live/$(basename "$d")_metrics.csv"; done
+      # and each run's latest export (PPO and brax-ARS export at every evaluation): a call cut short keeps it
+      for d in runs/baselines/*/; do
+        [ -f "$d/metrics.csv" ] && cp "$d/metrics.csv" "$res/live/$(basename "$d")_metrics.csv"
+        [ -f "$d/policy.npz" ] && cp "$d/policy.npz" "$res/live/$(basename "$d")_policy.npz"
+      done
       tar czf "$OUT/.baselines.tar.gz" -C experiments/results baselines 2>/dev/null && mv "$OUT/.baselines.tar.gz" "$OUT/baselines.tar.gz"
     }
     ( while true; do sleep 30; pack_baselines; done ) &
