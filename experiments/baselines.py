@@ -58,6 +58,10 @@ def build_parser():
     p.add_argument("--trainers", default=",".join(TRAINERS), help=f"comma list of {', '.join(TRAINERS)}")
     p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="evaluate: episodes per scenario (full 16, quick 2)")
     p.add_argument("--seconds", type=cli_args.positive, default=None, help="evaluate: episode seconds (full 20, quick 4)")
+    p.add_argument("--policies", default=None,
+                   help="evaluate: comma list of the policies to play (committed and <out>/policies/'s names; default "
+                        "all); the results of the others, and of other backends, are kept from results.json where it "
+                        "was made with the same angles, episodes and seconds")
     return p
 
 
@@ -72,6 +76,10 @@ def parse_args(argv=None):
     episodes, seconds = sweeps.SIZES[args.quick]
     args.episodes = episodes if args.episodes is None else args.episodes
     args.seconds = seconds if args.seconds is None else args.seconds
+    if args.policies is not None:
+        args.policies = [t.strip() for t in args.policies.split(",") if t.strip()]
+        if not args.policies:
+            common.fail("--policies: an empty list")
     return args
 
 
@@ -169,11 +177,23 @@ def evaluate(args, out: pathlib.Path) -> dict:
     sweep_sc = [evaluation.Scenario(terrain=f"slope:{a:g}") for a in angles]
     groups = {g: v for g, (t, v) in sweeps.COT_GROUPS.items() if t == "slope"}
     cot_specs = [s for v in groups.values() for s in v]
-    res_all = {"angles_deg": angles, "episodes": args.episodes, "seconds": args.seconds, "backends": list(common.backends(args)),
+    found = _policies(out)
+    chosen = list(found) if args.policies is None else args.policies
+    unknown = [n for n in chosen if n not in found]
+    if unknown:
+        common.fail(f"--policies: no policy {unknown} (found: {', '.join(found)})")
+    res_all = {"angles_deg": angles, "episodes": args.episodes, "seconds": args.seconds, "backends": [],
                "paper_cot": {g: sweeps.PAPER_COT[g] for g in groups}, "policies": {}}
-    sweep_rows, cot_rows = [], []
-    for name, path in _policies(out).items():
-        entry = {"path": os.path.relpath(path, common.ROOT), "sweep": {}, "cot": {}}
+    kept = json.load(open(out / "results.json")) if (out / "results.json").exists() else None
+    if kept and all(kept.get(k) == res_all[k] for k in ("angles_deg", "episodes", "seconds")):
+        # the other policies' and backends' results stay (those of a policy no longer in policies/ go)
+        res_all["policies"] = {n: e for n, e in kept["policies"].items() if n in found}
+    for name in chosen:
+        path = found[name]
+        entry = res_all["policies"].get(name, {})
+        if entry.get("path") != os.path.relpath(path, common.ROOT):
+            entry = {}
+        entry = {"path": os.path.relpath(path, common.ROOT), "sweep": entry.get("sweep", {}), "cot": entry.get("cot", {})}
         for b in common.backends(args):
             try:
                 res = evaluation.run(path, sweep_sc, args.episodes, args.seconds, backend=b, seed=args.seed, workers=args.workers)
@@ -181,19 +201,21 @@ def evaluate(args, out: pathlib.Path) -> dict:
                                       backend=b, seed=args.seed, workers=args.workers)
             except ValueError as e:
                 common.fail(f"{path}: {e}")
-            per = [{"angle_deg": a} | res.summaries[i] | sweeps._extra(res.episodes, i) for i, a in enumerate(angles)]
-            entry["sweep"][b] = per
-            sweep_rows += [{"policy": name, "backend": b} | r for r in per]
+            entry["sweep"][b] = [{"angle_deg": a} | res.summaries[i] | sweeps._extra(res.episodes, i) for i, a in enumerate(angles)]
             pooled = {}
             for g, specs in groups.items():
                 idx = [cot_specs.index(s) for s in specs]
                 m, sd, n = sweeps._pooled(np.asarray(cres.episodes["cot"])[idx])
                 pooled[g] = {"cot_mean": m, "cot_std": sd, "cot_n": n,
                              "success_rate": float(np.mean(np.asarray(cres.episodes["success"])[idx]))}
-                cot_rows.append({"policy": name, "backend": b, "group": g} | pooled[g])
             entry["cot"][b] = pooled
-        res_all["policies"][name] = entry
-        common.write_json(out / "results.json", res_all)
+            res_all["policies"][name] = entry
+            res_all["backends"] = sorted({b for e in res_all["policies"].values() for b in e["sweep"]})
+            common.write_json(out / "results.json", res_all)  # after every (policy, backend): a cut run keeps them
+    sweep_rows = [{"policy": n, "backend": b} | r for n, e in res_all["policies"].items() for b, per in e["sweep"].items()
+                  for r in per]
+    cot_rows = [{"policy": n, "backend": b, "group": g} | c for n, e in res_all["policies"].items()
+                for b, pooled in e["cot"].items() for g, c in pooled.items()]
     common.write_csv(out / "slope_sweep.csv", sweep_rows)
     common.write_csv(out / "cot.csv", cot_rows)
     _figure(res_all, out / "slope_sweep.png")
@@ -202,11 +224,12 @@ def evaluate(args, out: pathlib.Path) -> dict:
 
 def _figure(res: dict, path) -> None:
     fig, axes = common.figure(1, 2, figsize=(11, 4))
-    for name, entry in res["policies"].items():
-        for b, per in entry["sweep"].items():
+    for k, (name, entry) in enumerate(res["policies"].items()):
+        for b, per in entry["sweep"].items():  # a colour per policy, a line style per backend
             a = [r["angle_deg"] for r in per]
-            axes[0].plot(a, [r["success_rate"] for r in per], sweeps.STYLE[b], marker="o", ms=3, label=f"{name} ({b})")
-            axes[1].plot(a, [r["distance_m_mean"] for r in per], sweeps.STYLE[b], marker="o", ms=3)
+            style = dict(color=f"C{k}", marker="o", ms=3)
+            axes[0].plot(a, [r["success_rate"] for r in per], sweeps.STYLE[b], label=f"{name} ({b})", **style)
+            axes[1].plot(a, [r["distance_m_mean"] for r in per], sweeps.STYLE[b], **style)
     axes[0].set(xlabel="slope (deg)", ylabel="success rate", ylim=(-0.05, 1.05))
     axes[1].set(xlabel="slope (deg)", ylabel="distance walked (m)")
     axes[0].legend(fontsize=7)

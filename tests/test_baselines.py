@@ -330,3 +330,31 @@ def test_brax_ars_export_uses_the_normaliser_only_where_brax_did(tmp_path, norma
     want = np.asarray(make_policy((stats, W))(jnp.asarray(obs), None)[0])
     np.testing.assert_allclose(pol.act(obs), want, rtol=1e-4, atol=1e-5)
     assert np.allclose(pol.obs_mean, 0.0) != normalized
+
+
+def test_baselines_evaluate_one_policy_keeps_the_others(tmp_path):
+    """`evaluate --policies NAME` plays only NAME and keeps every other policy's (and backend's) results."""
+    exp = _experiment()
+    out = tmp_path / "baselines"
+    (out / "policies").mkdir(parents=True)
+    import shutil
+    shutil.copy(POLICIES / "slope.npz", out / "policies" / "mine.npz")
+    args = ["evaluate", "--quick", "--episodes", "1", "--seconds", "0.2", "--workers", "1", "--out", str(out)]
+    assert exp.main(args + ["--policies", "mine"]) == 0
+    res = json.load(open(out / "results.json"))
+    assert list(res["policies"]) == ["mine"] and res["backends"] == ["mujoco"]
+    first = res["policies"]["mine"]["sweep"]["mujoco"]
+    assert len(first) == len(res["angles_deg"]) and all(r["success_rate"] == 1.0 for r in first)  # 0.2 s: no fall
+    # another backend's results, as a GPU call would have left them, stay beside the new ones
+    res["policies"]["mine"]["sweep"]["mjx"] = [dict(r, success_rate=0.5) for r in first]
+    res["policies"]["mine"]["cot"]["mjx"] = res["policies"]["mine"]["cot"]["mujoco"]
+    json.dump(res, open(out / "results.json", "w"))
+    assert exp.main(args + ["--policies", "committed"]) == 0
+    res = json.load(open(out / "results.json"))
+    assert set(res["policies"]) == {"mine", "committed"} and res["backends"] == ["mjx", "mujoco"]
+    assert res["policies"]["mine"]["sweep"]["mjx"][0]["success_rate"] == 0.5
+    rows = list(csv.DictReader(open(out / "slope_sweep.csv")))
+    assert {(r["policy"], r["backend"]) for r in rows} == {("mine", "mujoco"), ("mine", "mjx"), ("committed", "mujoco")}
+    with pytest.raises(SystemExit) as e:
+        exp.main(args + ["--policies", "nobody"])
+    assert e.value.code == 2
