@@ -222,18 +222,54 @@ def evaluate(args, out: pathlib.Path) -> dict:
     return res_all
 
 
+# the sweep's panels: (field of a sweep row, axis label); steps_fail_mean is None where no episode fell
+PANELS = (("success_rate", "success rate"), ("distance_m_mean", "distance walked (m)"),
+          ("steps_fail_mean", "control steps before a fall (mean of falls)"),
+          ("in_band_frac", "live steps with the torso in the paper's bands"))
+
+
+def _value(row, field) -> float:
+    v = row.get(field)
+    return float("nan") if v is None else float(v)
+
+
 def _figure(res: dict, path) -> None:
-    fig, axes = common.figure(1, 2, figsize=(11, 4))
+    fig, axes = common.figure(2, 2, figsize=(11, 7.5))
+    axes = np.asarray(axes).ravel()
     for k, (name, entry) in enumerate(res["policies"].items()):
         for b, per in entry["sweep"].items():  # a colour per policy, a line style per backend
             a = [r["angle_deg"] for r in per]
             style = dict(color=f"C{k}", marker="o", ms=3)
-            axes[0].plot(a, [r["success_rate"] for r in per], sweeps.STYLE[b], label=f"{name} ({b})", **style)
-            axes[1].plot(a, [r["distance_m_mean"] for r in per], sweeps.STYLE[b], **style)
-    axes[0].set(xlabel="slope (deg)", ylabel="success rate", ylim=(-0.05, 1.05))
-    axes[1].set(xlabel="slope (deg)", ylabel="distance walked (m)")
+            for ax, (field, _) in zip(axes, PANELS):
+                ax.plot(a, [_value(r, field) for r in per], sweeps.STYLE[b], label=f"{name} ({b})", **style)
+    for ax, (field, label) in zip(axes, PANELS):
+        ax.set(xlabel="slope (deg)", ylabel=label)
+    axes[0].set_ylim(-0.05, 1.05)
+    axes[3].set_ylim(-0.05, 1.05)
     axes[0].legend(fontsize=7)
     common.save_figure(fig, path)
+
+
+def _summary(per: list[dict], bar: float = 0.8) -> dict:
+    """One sweep's numbers in a line: the contiguous range around 0 deg where success >= bar, the mean distance,
+    the mean control steps before a fall (over the angles where any episode fell) and the mean in-band fraction."""
+    ok = {r["angle_deg"]: r["success_rate"] >= bar for r in per}
+    lo = hi = None
+    if ok.get(0.0):
+        lo = hi = 0.0
+        angles = sorted(ok)
+        i = angles.index(0.0)
+        while i > 0 and ok[angles[i - 1]]:
+            i -= 1
+        lo = angles[i]
+        i = angles.index(0.0)
+        while i + 1 < len(angles) and ok[angles[i + 1]]:
+            i += 1
+        hi = angles[i]
+    fails = [_value(r, "steps_fail_mean") for r in per if r.get("steps_fail_mean") is not None]
+    return {"range": (lo, hi), "distance": float(np.mean([_value(r, "distance_m_mean") for r in per])),
+            "steps_fail": float(np.mean(fails)) if fails else None, "fell_at": len(fails),
+            "band": float(np.nanmean([_value(r, "in_band_frac") for r in per]))}
 
 
 # ---------------------------------------------------------------------------------------------- report
@@ -266,14 +302,27 @@ def report(results_root) -> str:
         for name, e in res["policies"].items():
             for b, per in e["sweep"].items():
                 lines.append(f"| {LABEL.get(name, name)} ({b}) | " + " | ".join(_f(r["success_rate"]) for r in per) + " |")
-        lines += ["", "Cost of transport (mean ± std over episodes; the paper: ours / its NN baseline):", "",
+        lines += ["", "The sweep in a line per policy: the slopes around 0 deg walked by >= 80 % of the episodes, the "
+                  "distance (mean over angles), the control steps before a fall (mean over the angles where any "
+                  "episode fell; 0.008 s each), the live steps with the torso in the paper's bands (mean over angles):", "",
+                  "| policy (backend) | >= 80 % from .. to (deg) | distance (m) | steps before a fall (angles with falls) | "
+                  "in bands |", "|---|---|---|---|---|"]
+        for name, e in res["policies"].items():
+            for b, per in e["sweep"].items():
+                m = _summary(per)
+                span = "none" if m["range"][0] is None else f"{m['range'][0]:g} .. {m['range'][1]:g}"
+                fell = "-" if m["steps_fail"] is None else f"{m['steps_fail']:.0f} ({m['fell_at']} of {len(per)})"
+                lines.append(f"| {LABEL.get(name, name)} ({b}) | {span} | {m['distance']:.2f} | {fell} | {m['band']:.2f} |")
+        lines += ["", "Cost of transport (mean ± std over the episodes it is defined for, their number in brackets; "
+                  "the paper: ours / its NN baseline):", "",
                   "| policy (backend) | " + " | ".join(res["paper_cot"]) + " |", "|---" * (len(res["paper_cot"]) + 1) + "|"]
         lines.append("| paper: linear / NN | " + " | ".join(f"{p[0][0]:.3f} / {p[1][0]:.3f}" if p[1] else f"{p[0][0]:.3f}"
                                                          for p in res["paper_cot"].values()) + " |")
         for name, e in res["policies"].items():
             for b, per in e["cot"].items():
                 lines.append(f"| {LABEL.get(name, name)} ({b}) | " + " | ".join(
-                    f"{_f(per[g]['cot_mean'], 3)} ± {_f(per[g]['cot_std'], 3)}" for g in res["paper_cot"]) + " |")
+                    f"{_f(per[g]['cot_mean'], 3)} ± {_f(per[g]['cot_std'], 3)}"
+                    + (f" ({per[g]['cot_n']})" if "cot_n" in per[g] else "") for g in res["paper_cot"]) + " |")
         lines += ["", f"![slope sweep]({folder}/slope_sweep.png)", ""]
     return "\n".join(lines) + "\n"
 

@@ -398,9 +398,10 @@ BASELINE_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
                   "episode_seconds": 0.4},
     },
     "brax-ars": {
-        # eval_every (env steps; baselines.run turns it into brax's num_evals): default, one evaluation per 4-11
-        # epochs of 120 episodes (45 K steps when every episode lasts, 18 K when they fall at 3 s); full, per 2-4
-        # epochs of 1 024 episodes. num_timesteps is an upper bound: the time cap (--max-minutes) ends a run.
+        # eval_every (env steps, of live episodes as brax counts them; baselines._run_brax_ars turns it into brax's
+        # num_evals): default, one evaluation per 2-11 epochs of 120 episodes (113 K steps when all 938 control
+        # steps of every episode live, 18 K when they fall at 1.2 s, as from zero); full, per 1-5 epochs of
+        # 1 024 episodes. num_timesteps is an upper bound: the time cap (--max-minutes) ends a run.
         "default": {"num_timesteps": 100_000_000, "number_of_directions": 60, "top_directions": 20, "step_size": 0.015,
                     "exploration_noise_std": 0.025, "normalize_observations": False, "eval_every": 200_000,
                     "num_eval_envs": 128, "episode_seconds": 7.5},
