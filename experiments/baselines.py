@@ -21,6 +21,7 @@ experiments/results/baselines[-quick]/. `report(results_root)` renders the secti
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import math
 import os
@@ -182,18 +183,19 @@ def evaluate(args, out: pathlib.Path) -> dict:
     unknown = [n for n in chosen if n not in found]
     if unknown:
         common.fail(f"--policies: no policy {unknown} (found: {', '.join(found)})")
-    res_all = {"angles_deg": angles, "episodes": args.episodes, "seconds": args.seconds, "backends": [],
+    res_all = {"angles_deg": angles, "episodes": args.episodes, "seconds": args.seconds, "seed": args.seed, "backends": [],
                "paper_cot": {g: sweeps.PAPER_COT[g] for g in groups}, "policies": {}}
+    sha = {n: hashlib.sha256(pathlib.Path(p).read_bytes()).hexdigest() for n, p in found.items()}
     kept = json.load(open(out / "results.json")) if (out / "results.json").exists() else None
-    if kept and all(kept.get(k) == res_all[k] for k in ("angles_deg", "episodes", "seconds")):
-        # the other policies' and backends' results stay (those of a policy no longer in policies/ go)
-        res_all["policies"] = {n: e for n, e in kept["policies"].items() if n in found}
+    if kept and all(kept.get(k) == res_all[k] for k in ("angles_deg", "episodes", "seconds", "seed")):
+        # the other policies' and backends' results stay, where made of the same file (a policy retrained or
+        # gone from policies/ loses them)
+        res_all["policies"] = {n: e for n, e in kept["policies"].items() if n in found and e.get("sha256") == sha[n]}
     for name in chosen:
         path = found[name]
         entry = res_all["policies"].get(name, {})
-        if entry.get("path") != os.path.relpath(path, common.ROOT):
-            entry = {}
-        entry = {"path": os.path.relpath(path, common.ROOT), "sweep": entry.get("sweep", {}), "cot": entry.get("cot", {})}
+        entry = {"path": os.path.relpath(path, common.ROOT), "sha256": sha[name], "sweep": entry.get("sweep", {}),
+                 "cot": entry.get("cot", {})}
         for b in common.backends(args):
             try:
                 res = evaluation.run(path, sweep_sc, args.episodes, args.seconds, backend=b, seed=args.seed, workers=args.workers)

@@ -355,6 +355,10 @@ def test_baselines_evaluate_one_policy_keeps_the_others(tmp_path):
     assert res["policies"]["mine"]["sweep"]["mjx"][0]["success_rate"] == 0.5
     rows = list(csv.DictReader(open(out / "slope_sweep.csv")))
     assert {(r["policy"], r["backend"]) for r in rows} == {("mine", "mujoco"), ("mine", "mjx"), ("committed", "mujoco")}
+    # a policy file retrained since loses its results: the next evaluation of another keeps nothing of it
+    shutil.copy(POLICIES / "stair.npz", out / "policies" / "mine.npz")
+    assert exp.main(args + ["--policies", "committed"]) == 0
+    assert set(json.load(open(out / "results.json"))["policies"]) == {"committed"}
     with pytest.raises(SystemExit) as e:
         exp.main(args + ["--policies", "nobody"])
     assert e.value.code == 2
