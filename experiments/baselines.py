@@ -252,24 +252,12 @@ def _figure(res: dict, path) -> None:
     common.save_figure(fig, path)
 
 
-def _summary(per: list[dict], bar: float = 0.8) -> dict:
-    """One sweep's numbers in a line: the contiguous range around 0 deg where success >= bar, the mean distance,
-    the mean control steps before a fall (over the angles where any episode fell) and the mean in-band fraction."""
-    ok = {r["angle_deg"]: r["success_rate"] >= bar for r in per}
-    lo = hi = None
-    if ok.get(0.0):
-        lo = hi = 0.0
-        angles = sorted(ok)
-        i = angles.index(0.0)
-        while i > 0 and ok[angles[i - 1]]:
-            i -= 1
-        lo = angles[i]
-        i = angles.index(0.0)
-        while i + 1 < len(angles) and ok[angles[i + 1]]:
-            i += 1
-        hi = angles[i]
+def _summary(per: list[dict]) -> dict:
+    """One sweep's numbers in a line: the contiguous range around 0 deg where success >= sweeps.SUCCESS_BAND
+    (sweeps._band, as the Section V slope sweep reports it), the mean distance, the mean control steps before a
+    fall (over the angles where any episode fell) and the mean in-band fraction."""
     fails = [_value(r, "steps_fail_mean") for r in per if r.get("steps_fail_mean") is not None]
-    return {"range": (lo, hi), "distance": float(np.mean([_value(r, "distance_m_mean") for r in per])),
+    return {"range": sweeps._band(per), "distance": float(np.mean([_value(r, "distance_m_mean") for r in per])),
             "steps_fail": float(np.mean(fails)) if fails else None, "fell_at": len(fails),
             "band": float(np.nanmean([_value(r, "in_band_frac") for r in per]))}
 
@@ -312,7 +300,7 @@ def report(results_root) -> str:
         for name, e in res["policies"].items():
             for b, per in e["sweep"].items():
                 m = _summary(per)
-                span = "none" if m["range"][0] is None else f"{m['range'][0]:g} .. {m['range'][1]:g}"
+                span = "none" if m["range"] is None else f"{m['range'][0]:g} .. {m['range'][1]:g}"
                 fell = "-" if m["steps_fail"] is None else f"{m['steps_fail']:.0f} ({m['fell_at']} of {len(per)})"
                 lines.append(f"| {LABEL.get(name, name)} ({b}) | {span} | {m['distance']:.2f} | {fell} | {m['band']:.2f} |")
         lines += ["", "Cost of transport (mean ± std over the episodes it is defined for, their number in brackets; "

@@ -311,7 +311,7 @@ class _EvaluatedParams:
 
 def _run_brax_ars(benv, settings, run_dir, seed, started, max_seconds, config_json, policy_path, check_obs, stream) -> int:
     _brax_compat()
-    from brax.training.agents.ars import train as brax_ars
+    from brax.training.agents.ars import networks as ars_networks, train as brax_ars
 
     log = _Log(run_dir, 0, started, max_seconds, stream)
     done = {"steps": 0}
@@ -324,8 +324,6 @@ def _run_brax_ars(benv, settings, run_dir, seed, started, max_seconds, config_js
                           config_json, check_obs)
             done["steps"] = int(steps)
         log(steps, metrics)
-
-    from brax.training.agents.ars import networks as ars_networks
 
     # brax's inference function for its parameters, built as brax's ARS builds it (the export's check)
     network = ars_networks.make_policy_network(
