@@ -430,7 +430,6 @@ def merge(docs: list[dict]) -> dict:
             out[key] = {**d.get(key, {}), **out.get(key, {})}
         out["backends"] += [b for b in d["backends"] if b not in out["backends"]]
         out["complete"] = bool(out.get("complete")) and bool(d.get("complete"))
-        out["command"] += " ; " + d["command"]
         out["total_wall_s"] = max(out.get("total_wall_s") or 0.0, d.get("total_wall_s") or 0.0)
         for pol, entry in d["policies"].items():
             mine = out["policies"].setdefault(pol, json.loads(json.dumps(entry)) | {"wall_s": {}, "limits_by_backend": [],
@@ -445,7 +444,8 @@ def merge(docs: list[dict]) -> dict:
     out["backends"] = order
     for entry in out["policies"].values():
         entry["limits_by_backend"] = [b for b in order if b in entry["limits_by_backend"]]
-    out["command"] = "merged: " + out["command"]
+    # one "merged: " in front of every run's command, however often a merged folder is merged again
+    out["command"] = "merged: " + " ; ".join(d["command"].removeprefix("merged: ") for d in docs)
     return out
 
 

@@ -114,9 +114,14 @@ def piece_box(xa, xb, za, zb, cfg: TerrainConfig, xp=jnp):
 def window_pieces(ter: terrain.Terrain, foot_x, cfg: TerrainConfig, xp=jnp):
     """(k, j): per foot the index of the piece under it and of its nearer neighbour (j may be -1 or n, no
     piece); the window's boxes are a function of these alone."""
+    return _window_pieces_extent(ter, foot_x, cfg, xp)[:2]
+
+
+def _window_pieces_extent(ter: terrain.Terrain, foot_x, cfg: TerrainConfig, xp):
+    """(k, j, xa, xb): window_pieces and the extent of piece k (NativeWindow.set needs both)."""
     k = piece_index(ter, foot_x, cfg, xp)
     xa, xb = piece_extent(ter, k, cfg, xp)
-    return k, xp.where(foot_x - xa < xb - foot_x, k - 1.0, k + 1.0)
+    return k, xp.where(foot_x - xa < xb - foot_x, k - 1.0, k + 1.0), xa, xb
 
 
 def window(ter: terrain.Terrain, foot_x, cfg: TerrainConfig, xp=jnp):
@@ -212,10 +217,9 @@ class NativeWindow:
         (a0, b0), (a1, b1) = self._keep.tolist()
         if a0 < x0 < b0 and a1 < x1 < b1:  # both feet in the half piece they were in: nothing changes
             return
-        k, j = window_pieces(self.ter, foot_x, self.cfg, np)
         # the half of the piece (from its end to its middle) that keeps this (k, j), less a margin far
         # above the rounding of piece_index and piece_extent, so that the shortcut never changes a key
-        xa, xb = piece_extent(self.ter, k, self.cfg, np)
+        k, j, xa, xb = _window_pieces_extent(self.ter, foot_x, self.cfg, np)
         mid = (xa + xb) / 2
         self._keep = np.where((j < k)[:, None], np.stack([xa, mid], 1), np.stack([mid, xb], 1)) + [_KEEP_MARGIN, -_KEEP_MARGIN]
         key = (*k.tolist(), *j.tolist())
