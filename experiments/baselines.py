@@ -52,6 +52,16 @@ LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, 
          "committed": "committed pi_slope (ARS)"}
 
 
+def _label(name: str, entry: dict | None = None) -> str:
+    """The report's name of a policy; "committed" measured on a file that is no longer the committed
+    pi_slope (results.json keeps each policy's SHA-256) says so, with the first digits of its hash."""
+    if name == "committed" and entry and entry.get("sha256"):
+        now = hashlib.sha256(pathlib.Path(common.POLICY["slope"]).read_bytes()).hexdigest()
+        if entry["sha256"] != now:
+            return f"the previous committed pi_slope (ARS, sha256 {entry['sha256'][:8]})"
+    return LABEL.get(name, name)
+
+
 def build_parser():
     p = common.parser("baselines", __doc__)
     p.add_argument("stage", choices=("train", "evaluate", "all"))
@@ -291,7 +301,7 @@ def report(results_root) -> str:
         lines += ["| policy (backend) | " + " | ".join(f"{a:g}" for a in angles) + " |", "|---" * (len(angles) + 1) + "|"]
         for name, e in res["policies"].items():
             for b, per in e["sweep"].items():
-                lines.append(f"| {LABEL.get(name, name)} ({b}) | " + " | ".join(_f(r["success_rate"]) for r in per) + " |")
+                lines.append(f"| {_label(name, e)} ({b}) | " + " | ".join(_f(r["success_rate"]) for r in per) + " |")
         lines += ["", "The sweep in a line per policy: the slopes around 0 deg walked by >= 80 % of the episodes, the "
                   "distance (mean over angles), the control steps before a fall (mean over the angles where any "
                   "episode fell; 0.008 s each), the live steps with the torso in the paper's bands (mean over angles):", "",
@@ -302,7 +312,7 @@ def report(results_root) -> str:
                 m = _summary(per)
                 span = "none" if m["range"] is None else f"{m['range'][0]:g} .. {m['range'][1]:g}"
                 fell = "-" if m["steps_fail"] is None else f"{m['steps_fail']:.0f} ({m['fell_at']} of {len(per)})"
-                lines.append(f"| {LABEL.get(name, name)} ({b}) | {span} | {m['distance']:.2f} | {fell} | {m['band']:.2f} |")
+                lines.append(f"| {_label(name, e)} ({b}) | {span} | {m['distance']:.2f} | {fell} | {m['band']:.2f} |")
         lines += ["", "Cost of transport (mean ± std over the episodes it is defined for, their number in brackets; "
                   "the paper: ours / its NN baseline):", "",
                   "| policy (backend) | " + " | ".join(res["paper_cot"]) + " |", "|---" * (len(res["paper_cot"]) + 1) + "|"]
@@ -310,7 +320,7 @@ def report(results_root) -> str:
                                                          for p in res["paper_cot"].values()) + " |")
         for name, e in res["policies"].items():
             for b, per in e["cot"].items():
-                lines.append(f"| {LABEL.get(name, name)} ({b}) | " + " | ".join(
+                lines.append(f"| {_label(name, e)} ({b}) | " + " | ".join(
                     f"{_f(per[g]['cot_mean'], 3)} ± {_f(per[g]['cot_std'], 3)}"
                     + (f" ({per[g]['cot_n']})" if "cot_n" in per[g] else "") for g in res["paper_cot"]) + " |")
         lines += ["", f"![slope sweep]({folder}/slope_sweep.png)", ""]

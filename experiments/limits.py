@@ -440,12 +440,22 @@ def merge(docs: list[dict]) -> dict:
             mine["limits_by_backend"] += [b for b in entry["limits_by_backend"] if b not in mine["limits_by_backend"]]
             for k, per_backend in entry["limits"].items():
                 mine["limits"].setdefault(k, {}).update(per_backend)
+    # the policies in POLICY_NAMES' order (then any other), whichever run brought them
+    out["policies"] = dict(sorted(out["policies"].items(),
+                                  key=lambda kv: POLICY_NAMES.index(kv[0]) if kv[0] in POLICY_NAMES else len(POLICY_NAMES)))
     order = [b for b in ("mjx", "mujoco") if b in out["backends"]]
     out["backends"] = order
     for entry in out["policies"].values():
         entry["limits_by_backend"] = [b for b in order if b in entry["limits_by_backend"]]
-    # one "merged: " in front of every run's command, however often a merged folder is merged again
-    out["command"] = "merged: " + " ; ".join(d["command"].removeprefix("merged: ") for d in docs)
+    # every run's command once, under one "merged: ", however often a merged folder is merged again
+    commands = []
+    for d in docs:
+        for c in d["command"].split(" ; "):
+            while c.startswith("merged: "):
+                c = c[len("merged: "):]
+            if c not in commands:
+                commands.append(c)
+    out["command"] = "merged: " + " ; ".join(commands)
     return out
 
 

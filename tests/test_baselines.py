@@ -2,6 +2,7 @@
 PPO and ARS behind `train --algo`, their exports, resume, and evaluation in both backends."""
 
 import csv
+import hashlib
 import json
 import os
 import pathlib
@@ -303,6 +304,12 @@ def test_baselines_report_and_bad_trainer(tmp_path):
     assert "PPO, MLP 2x64" in text and "| 8000 | 300 | 123 | 0.97 |" in text
     assert "| 13 | not reached (the run failed: exit 1, `ars.log`) |" in text
     assert "| 0.50 | 1.00 |" in text and "0.300 ± 0.010" in text and "0.170 / 0.260" in text
+    # "committed" measured on the file committed now is named so; on another file (a later commit replaced
+    # pi_slope) it is named by that file's hash, not as the committed policy
+    now = hashlib.sha256((POLICIES / "slope.npz").read_bytes()).hexdigest()
+    assert exp._label("committed", {"sha256": now}) == "committed pi_slope (ARS)"
+    assert exp._label("committed", {"sha256": "ab" * 32}) == "the previous committed pi_slope (ARS, sha256 abababab)"
+    assert exp._label("ppo", {"sha256": "ab" * 32}) == exp.LABEL["ppo"]
     with pytest.raises(SystemExit) as e:
         exp.parse_args(["train", "--trainers", "ars,sac"])
     assert e.value.code == 2

@@ -107,7 +107,9 @@ def test_tiny_run(tmp_path):
     assert both["policies"]["slope"]["limits"]["incline"] == merged["policies"]["slope"]["limits"]["incline"]
     assert both["policies"]["slope"]["wall_s"]["mjx"] == pytest.approx(2 * other["policies"]["slope"]["wall_s"]["mjx"], abs=0.1)
     # a merged folder merged again names every run's command once, under one "merged: "
-    assert both["command"] == "merged: " + " ; ".join([res["command"], other["command"], third["command"]])
+    runs = list(dict.fromkeys([res["command"], other["command"], third["command"]]))
+    assert both["command"] == "merged: " + " ; ".join(runs) and both["command"].count("merged: ") == 1
+    assert limits.merge([both, both | {"policies": {}}])["command"] == both["command"]
     with pytest.raises(ValueError, match="differ in episodes"):
         limits.merge([res, other | {"episodes": 3}])
 
