@@ -52,14 +52,16 @@ LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, 
          "committed": "committed pi_slope (ARS)"}
 
 
-def _label(name: str, entry: dict | None = None) -> str:
-    """The report's name of a policy; "committed" measured on a file that is no longer the committed
-    pi_slope (results.json keeps each policy's SHA-256) says so, with the first digits of its hash."""
+def _label(name: str, entry: dict | None = None, short: bool = False) -> str:
+    """The report's name of a policy (short: the figure's, its results name); "committed" measured on a
+    file that is no longer the committed pi_slope (results.json keeps each policy's SHA-256) says so,
+    with the first digits of its hash."""
     if name == "committed" and entry and entry.get("sha256"):
         now = hashlib.sha256(pathlib.Path(common.POLICY["slope"]).read_bytes()).hexdigest()
         if entry["sha256"] != now:
-            return f"the previous committed pi_slope (ARS, sha256 {entry['sha256'][:8]})"
-    return LABEL.get(name, name)
+            return (f"previous pi_slope ({entry['sha256'][:8]})" if short
+                    else f"the previous committed pi_slope (ARS, sha256 {entry['sha256'][:8]})")
+    return name if short else LABEL.get(name, name)
 
 
 def build_parser():
@@ -253,7 +255,7 @@ def _figure(res: dict, path) -> None:
             a = [r["angle_deg"] for r in per]
             style = dict(color=f"C{k}", marker="o", ms=3)
             for ax, (field, _) in zip(axes, PANELS):
-                ax.plot(a, [_value(r, field) for r in per], sweeps.STYLE[b], label=f"{name} ({b})", **style)
+                ax.plot(a, [_value(r, field) for r in per], sweeps.STYLE[b], label=f"{_label(name, entry, short=True)} ({b})", **style)
     for ax, (field, label) in zip(axes, PANELS):
         ax.set(xlabel="slope (deg)", ylabel=label)
     axes[0].set_ylim(-0.05, 1.05)

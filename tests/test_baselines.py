@@ -310,6 +310,8 @@ def test_baselines_report_and_bad_trainer(tmp_path):
     assert exp._label("committed", {"sha256": now}) == "committed pi_slope (ARS)"
     assert exp._label("committed", {"sha256": "ab" * 32}) == "the previous committed pi_slope (ARS, sha256 abababab)"
     assert exp._label("ppo", {"sha256": "ab" * 32}) == exp.LABEL["ppo"]
+    assert exp._label("committed", {"sha256": "ab" * 32}, short=True) == "previous pi_slope (abababab)"
+    assert exp._label("committed", {"sha256": now}, short=True) == "committed"
     with pytest.raises(SystemExit) as e:
         exp.parse_args(["train", "--trainers", "ars,sac"])
     assert e.value.code == 2

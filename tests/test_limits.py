@@ -110,6 +110,9 @@ def test_tiny_run(tmp_path):
     runs = list(dict.fromkeys([res["command"], other["command"], third["command"]]))
     assert both["command"] == "merged: " + " ; ".join(runs) and both["command"].count("merged: ") == 1
     assert limits.merge([both, both | {"policies": {}}])["command"] == both["command"]
+    # the policies in POLICY_NAMES' order, whichever run brought them first
+    first = {"policies": {"command": json.loads(json.dumps(other["policies"]["slope"]))}}
+    assert list(limits.merge([res | first, third])["policies"]) == ["slope", "command"]
     with pytest.raises(ValueError, match="differ in episodes"):
         limits.merge([res, other | {"episodes": 3}])
 
