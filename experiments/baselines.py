@@ -52,15 +52,17 @@ LABEL = {"ars": "ours: ARS, linear task space (masked)", "ppo": "PPO, MLP 2x64, 
          "committed": "committed pi_slope (ARS)"}
 
 
-def _label(name: str, entry: dict | None = None, short: bool = False) -> str:
+def _sha256(path) -> str:
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+
+
+def _label(name: str, entry: dict, committed_sha256: str, short: bool = False) -> str:
     """The report's name of a policy (short: the figure's, its results name); "committed" measured on a
-    file that is no longer the committed pi_slope (results.json keeps each policy's SHA-256) says so,
-    with the first digits of its hash."""
-    if name == "committed" and entry and entry.get("sha256"):
-        now = hashlib.sha256(pathlib.Path(common.POLICY["slope"]).read_bytes()).hexdigest()
-        if entry["sha256"] != now:
-            return (f"previous pi_slope ({entry['sha256'][:8]})" if short
-                    else f"the previous committed pi_slope (ARS, sha256 {entry['sha256'][:8]})")
+    file other than the committed pi_slope (`committed_sha256`, its hash now; results.json keeps each
+    policy's) says so, with the first digits of its hash."""
+    if name == "committed" and entry.get("sha256") and entry["sha256"] != committed_sha256:
+        return (f"previous pi_slope ({entry['sha256'][:8]})" if short
+                else f"the previous committed pi_slope (ARS, sha256 {entry['sha256'][:8]})")
     return name if short else LABEL.get(name, name)
 
 
@@ -197,7 +199,7 @@ def evaluate(args, out: pathlib.Path) -> dict:
         common.fail(f"--policies: no policy {unknown} (found: {', '.join(found)})")
     res_all = {"angles_deg": angles, "episodes": args.episodes, "seconds": args.seconds, "seed": args.seed, "backends": [],
                "paper_cot": {g: sweeps.PAPER_COT[g] for g in groups}, "policies": {}}
-    sha = {n: hashlib.sha256(pathlib.Path(p).read_bytes()).hexdigest() for n, p in found.items()}
+    sha = {n: _sha256(p) for n, p in found.items()}
     kept = json.load(open(out / "results.json")) if (out / "results.json").exists() else None
     if kept and all(kept.get(k) == res_all[k] for k in ("angles_deg", "episodes", "seconds", "seed")):
         # the other policies' and backends' results stay, where made of the same file (a policy retrained or
@@ -250,12 +252,13 @@ def _value(row, field) -> float:
 def _figure(res: dict, path) -> None:
     fig, axes = common.figure(2, 2, figsize=(11, 7.5))
     axes = np.asarray(axes).ravel()
+    committed = _sha256(common.POLICY["slope"])
     for k, (name, entry) in enumerate(res["policies"].items()):
         for b, per in entry["sweep"].items():  # a colour per policy, a line style per backend
             a = [r["angle_deg"] for r in per]
             style = dict(color=f"C{k}", marker="o", ms=3)
             for ax, (field, _) in zip(axes, PANELS):
-                ax.plot(a, [_value(r, field) for r in per], sweeps.STYLE[b], label=f"{_label(name, entry, short=True)} ({b})", **style)
+                ax.plot(a, [_value(r, field) for r in per], sweeps.STYLE[b], label=f"{_label(name, entry, committed, short=True)} ({b})", **style)
     for ax, (field, label) in zip(axes, PANELS):
         ax.set(xlabel="slope (deg)", ylabel=label)
     axes[0].set_ylim(-0.05, 1.05)
@@ -298,12 +301,13 @@ def report(results_root) -> str:
         lines.append("")
     res = json.load(open(d / "results.json")) if (d / "results.json").exists() else None
     if res:
+        committed = _sha256(common.POLICY["slope"])
         lines += [f"Slope sweep ({res['episodes']} episodes of {res['seconds']:g} s per angle), success rate:", ""]
         angles = res["angles_deg"]
         lines += ["| policy (backend) | " + " | ".join(f"{a:g}" for a in angles) + " |", "|---" * (len(angles) + 1) + "|"]
         for name, e in res["policies"].items():
             for b, per in e["sweep"].items():
-                lines.append(f"| {_label(name, e)} ({b}) | " + " | ".join(_f(r["success_rate"]) for r in per) + " |")
+                lines.append(f"| {_label(name, e, committed)} ({b}) | " + " | ".join(_f(r["success_rate"]) for r in per) + " |")
         lines += ["", "The sweep in a line per policy: the slopes around 0 deg walked by >= 80 % of the episodes, the "
                   "distance (mean over angles), the control steps before a fall (mean over the angles where any "
                   "episode fell; 0.008 s each), the live steps with the torso in the paper's bands (mean over angles):", "",
@@ -314,7 +318,7 @@ def report(results_root) -> str:
                 m = _summary(per)
                 span = "none" if m["range"] is None else f"{m['range'][0]:g} .. {m['range'][1]:g}"
                 fell = "-" if m["steps_fail"] is None else f"{m['steps_fail']:.0f} ({m['fell_at']} of {len(per)})"
-                lines.append(f"| {_label(name, e)} ({b}) | {span} | {m['distance']:.2f} | {fell} | {m['band']:.2f} |")
+                lines.append(f"| {_label(name, e, committed)} ({b}) | {span} | {m['distance']:.2f} | {fell} | {m['band']:.2f} |")
         lines += ["", "Cost of transport (mean ± std over the episodes it is defined for, their number in brackets; "
                   "the paper: ours / its NN baseline):", "",
                   "| policy (backend) | " + " | ".join(res["paper_cot"]) + " |", "|---" * (len(res["paper_cot"]) + 1) + "|"]
@@ -322,7 +326,7 @@ def report(results_root) -> str:
                                                          for p in res["paper_cot"].values()) + " |")
         for name, e in res["policies"].items():
             for b, per in e["cot"].items():
-                lines.append(f"| {_label(name, e)} ({b}) | " + " | ".join(
+                lines.append(f"| {_label(name, e, committed)} ({b}) | " + " | ".join(
                     f"{_f(per[g]['cot_mean'], 3)} ± {_f(per[g]['cot_std'], 3)}"
                     + (f" ({per[g]['cot_n']})" if "cot_n" in per[g] else "") for g in res["paper_cot"]) + " |")
         lines += ["", f"![slope sweep]({folder}/slope_sweep.png)", ""]

@@ -307,11 +307,12 @@ def test_baselines_report_and_bad_trainer(tmp_path):
     # "committed" measured on the file committed now is named so; on another file (a later commit replaced
     # pi_slope) it is named by that file's hash, not as the committed policy
     now = hashlib.sha256((POLICIES / "slope.npz").read_bytes()).hexdigest()
-    assert exp._label("committed", {"sha256": now}) == "committed pi_slope (ARS)"
-    assert exp._label("committed", {"sha256": "ab" * 32}) == "the previous committed pi_slope (ARS, sha256 abababab)"
-    assert exp._label("ppo", {"sha256": "ab" * 32}) == exp.LABEL["ppo"]
-    assert exp._label("committed", {"sha256": "ab" * 32}, short=True) == "previous pi_slope (abababab)"
-    assert exp._label("committed", {"sha256": now}, short=True) == "committed"
+    assert exp._sha256(POLICIES / "slope.npz") == now
+    assert exp._label("committed", {"sha256": now}, now) == "committed pi_slope (ARS)"
+    assert exp._label("committed", {"sha256": "ab" * 32}, now) == "the previous committed pi_slope (ARS, sha256 abababab)"
+    assert exp._label("ppo", {"sha256": "ab" * 32}, now) == exp.LABEL["ppo"]
+    assert exp._label("committed", {"sha256": "ab" * 32}, now, short=True) == "previous pi_slope (abababab)"
+    assert exp._label("committed", {"sha256": now}, now, short=True) == "committed"
     with pytest.raises(SystemExit) as e:
         exp.parse_args(["train", "--trainers", "ars,sac"])
     assert e.value.code == 2
