@@ -311,9 +311,13 @@ def _batch_statistics(result: RolloutResult, failed: jax.Array):
 
 
 def make_iteration(
-    cfg: ARSConfig, rollout_fn: RolloutFn, devices: Sequence[jax.Device] | None = None
+    cfg: ARSConfig, rollout_fn: RolloutFn, devices: Sequence[jax.Device] | None = None, anchor=None
 ) -> Callable[[ARSState], tuple[ARSState, dict[str, jax.Array]]]:
     """One compiled ARS V2-t iteration ``state -> (state, metrics)`` (see the module docstring).
+
+    With ``cfg.anchor_decay > 0``, ``anchor`` (f32[5, 12], raw observation units: the ``M0`` given to
+    :func:`init`) is the start the update is pulled back towards: ``M <- M - anchor_decay * (M - anchor
+    * sigma)`` on the mask after step 4, ``sigma`` the normaliser's std of this iteration.
 
     With several ``devices`` (default ``jax.devices()``) the P rollouts are split along the batch axis
     over a 1-D mesh (``NamedSharding``) and everything else is replicated, so the trainer computes
@@ -337,6 +341,10 @@ def make_iteration(
     replicated = _replicated(devices)
     split = jax.sharding.NamedSharding(replicated.mesh, jax.sharding.PartitionSpec("rollouts"))
     optimizer = make_optimizer(cfg)
+    if cfg.anchor_decay > 0:
+        if anchor is None:
+            raise ValueError(f"ARSConfig.anchor_decay = {cfg.anchor_decay} needs the start matrix (anchor=M0)")
+        anchor = jnp.asarray(_check_matrix("anchor", anchor, np.float32))
 
     def iteration(state: ARSState) -> tuple[ARSState, dict[str, jax.Array]]:
         key, key_noise, key_rollout = jax.random.split(state.key, 3)
@@ -373,6 +381,8 @@ def make_iteration(
         updates = updates * mask
         update_ok = jnp.isfinite(updates).all()
         new_m = jnp.where(update_ok, state.M + updates, state.M)
+        if cfg.anchor_decay > 0:  # proximal pull towards the start (ARSConfig.anchor_decay)
+            new_m = new_m - cfg.anchor_decay * mask * (new_m - anchor * obs_std[None, :])
         opt_state = jax.tree.map(lambda new, old: jnp.where(update_ok, new, old),
                                  opt_state, state.opt_state)
 

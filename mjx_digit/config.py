@@ -78,6 +78,13 @@ class ARSConfig:
     iterations: int = 100
     checkpoint_every: int = 10  # iterations between checkpoints (the last iteration is always saved)
     checkpoints_kept: int = 3
+    # Proximal pull towards the start matrix (our addition, issue 15; 0 = plain ARS): after each update
+    # M <- M - anchor_decay * (M - M0) on the searched entries, M0 the start in the current normaliser's
+    # coordinates. ARS's step is a noisy estimate: over a fine-tune of ~100 iterations entries the
+    # return barely constrains random-walk away from a start that held rows the training set does not
+    # measure (pi_command's in-place pushes). The pull bounds such drift near u / sqrt(2 lambda) (u the
+    # per-iteration step) and a direction the return keeps pushing near g / lambda.
+    anchor_decay: float = 0.0
 
     def __post_init__(self) -> None:
         positive = ("step_size", "noise", "episode_seconds", "step_seconds", "directions", "top",
@@ -85,6 +92,8 @@ class ARSConfig:
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"ARSConfig.{name} must be positive, got {getattr(self, name)!r}")
+        if not 0.0 <= self.anchor_decay < 1.0:
+            raise ValueError(f"ARSConfig.anchor_decay must be in [0, 1), got {self.anchor_decay!r}")
         if self.iterations < 0:
             raise ValueError(f"ARSConfig.iterations must be >= 0, got {self.iterations}")
         if self.top > self.directions:

@@ -62,6 +62,10 @@ def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -
     """A resumed run must use the configuration it was started with (``iterations`` may grow; the ``--init``
     policy is the same file by its sha256 wherever it now lies: a run carried to another machine resumes)."""
     saved, current = json.loads(json.dumps(saved)), json.loads(json.dumps(current))
+    defaults = json.loads(json.dumps(dataclasses.asdict(ARSConfig()), default=_json_value))
+    for name, value in defaults.items():  # a field added since the run was saved, at its default
+        if isinstance(saved.get("ars"), dict) and name not in saved["ars"]:
+            saved["ars"][name] = value
     for record in (saved, current):
         record["ars"].pop("iterations", None)
         init = record.get("run", {}).get("init")
@@ -169,7 +173,7 @@ def run_training(
         # rows logged past the restored checkpoint (a kill between a row and its checkpoint) are redone
         runlog.keep_rows(csv_path, METRIC_COLUMNS, lambda row: int(row["iteration"]) <= start)
         new_csv = not os.path.exists(csv_path)
-        iteration_fn = ars.make_iteration(cfg, rollout_fn, devices)
+        iteration_fn = ars.make_iteration(cfg, rollout_fn, devices, anchor=M0)
         env_steps = cfg.rollouts * cfg.episode_steps
         started = time.perf_counter()
         if start >= cfg.iterations and on_checkpoint is not None:
@@ -248,6 +252,9 @@ def _parser() -> argparse.ArgumentParser:
                         help="episodes E per perturbed policy (terrains / initial states)")
     parser.add_argument("--step-size", type=float, help="ARS step size alpha")
     parser.add_argument("--noise", type=float, help="exploration noise nu")
+    parser.add_argument("--anchor-decay", type=float, metavar="LAMBDA",
+                        help="proximal pull towards the start matrix per iteration (config.ARSConfig.anchor_decay; "
+                             "default 0, plain ARS)")
     parser.add_argument("--optimizer", choices=("sgd", "adam"), help="sgd = plain ARS")
     parser.add_argument("--normalize-observations", action=argparse.BooleanOptionalAction,
                         help="running mean/std normaliser of ARS V2 (default on); off keeps the "
@@ -274,6 +281,9 @@ def _parser() -> argparse.ArgumentParser:
                              "command delay, observation noise, pushes, the robot's contact and motor limits; "
                              "config.RandomizationConfig). ARS: on unless --no-randomize (the committed policies "
                              "are trained with it; off trained no better, BENCHMARKS.md)")
+    parser.add_argument("--randomization", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override one field of config.RandomizationConfig for this run, repeatable (a range "
+                             "as LO,HI; e.g. push_probability=1.0 push_force=50,150); recorded in the run's config")
     parser.add_argument("--compile-cache", default=os.environ.get("MJX_DIGIT_COMPILE_CACHE", DEFAULT_COMPILE_CACHE),
                         help="directory of JAX's persistent compilation cache (a second launch of the same "
                              "configuration does not recompile); '' turns it off (default: "
@@ -293,6 +303,41 @@ def _parser() -> argparse.ArgumentParser:
                              "the same episodes of the training set in MJX and native MuJoCo) and write "
                              "RUN_DIR/gate.json")
     return parser
+
+
+def randomization_from_args(overrides: Sequence[str], parser: argparse.ArgumentParser) -> RandomizationConfig:
+    """RandomizationConfig(enabled=True) with train's ``--randomization FIELD=VALUE`` overrides; a field that
+    does not exist, a value of the wrong kind or out of range is a usage error naming it."""
+    defaults = RandomizationConfig(enabled=True)
+    values: dict[str, Any] = {}
+    for item in overrides:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        current = getattr(defaults, name, None)
+        if not sep or name == "enabled" or current is None:
+            fields = sorted(f.name for f in dataclasses.fields(RandomizationConfig) if f.name != "enabled")
+            parser.error(f"--randomization {item!r}: expected FIELD=VALUE with FIELD one of {fields}")
+        try:
+            if isinstance(current, bool):
+                if text.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError("expected true or false")
+                value: Any = text.lower() in ("true", "1")
+            elif isinstance(current, tuple):
+                value = tuple(cli_args.finite(part) for part in text.split(","))
+                if len(value) != len(current) or value[0] > value[1] or value[0] < 0:
+                    raise ValueError(f"expected LO,HI with 0 <= LO <= HI, like {current}")
+            elif isinstance(current, int):
+                value = int(text)
+                if value < 0:
+                    raise ValueError("must be >= 0")
+            else:
+                value = cli_args.finite(text)
+                if value < 0 or (name.endswith("probability") and value > 1):
+                    raise ValueError("must be in [0, 1]" if name.endswith("probability") else "must be >= 0")
+        except (ValueError, argparse.ArgumentTypeError) as error:
+            parser.error(f"--randomization {item!r}: {error}")
+        values[name] = value
+    return dataclasses.replace(defaults, **values)
 
 
 def _config_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,
@@ -319,13 +364,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _main_baseline(args, parser)
     if args.timesteps is not None:
         parser.error("--timesteps is for --algo ppo|brax-ars (ARS counts --iterations)")
+    if args.randomization and args.randomize is False:
+        parser.error("--randomization overrides the randomisation that --no-randomize turns off")
     from mjx_digit.env import make_task  # the only link to the robot
     from mjx_digit.export import export_policy
 
     try:
         rollout_fn, M0, mask, extra_info = make_task(args.task, args.preset, args.episode_seconds,
                                                      **({"ground": args.ground} if args.ground else {}),
-                                                     **({"randomization": RandomizationConfig(enabled=True)}
+                                                     **({"randomization": randomization_from_args(
+                                                            args.randomization, parser)}
                                                         if args.randomize is not False else {}),
                                                      terrain_set=args.terrain_set,
                                                      **({"command_step": args.command_step}
@@ -422,7 +470,7 @@ def _gate(policy_path: str, run_dir: str, seed: int) -> None:
 
 # ARS options the baselines' trainers do not take (their settings are config.BASELINE_PRESETS)
 _ARS_ONLY = ("iterations", "directions", "top", "episodes_per_direction", "step_size", "noise", "optimizer",
-             "normalize_observations", "checkpoint_every")
+             "normalize_observations", "checkpoint_every", "anchor_decay")
 
 
 def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -431,6 +479,7 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     given = [f"--{name.replace('_', '-')}" for name in _ARS_ONLY if getattr(args, name) is not None]
     given += [flag for flag, on in (("--randomize", args.randomize is True), ("--no-randomize", args.randomize is False),
                                      ("--dense", args.dense), ("--init", args.init),
+                                     ("--randomization", bool(args.randomization)),
                                      ("--command-step", args.command_step is not None),
                                      ("--terrain-set", args.terrain_set != "paper")) if on]
     if given:
