@@ -80,10 +80,11 @@ class ARSConfig:
     checkpoints_kept: int = 3
     # Proximal pull towards the start matrix (our addition, issue 15; 0 = plain ARS): after each update
     # M <- M - anchor_decay * (M - M0) on the searched entries, M0 the start in the current normaliser's
-    # coordinates. ARS's step is a noisy estimate: over a fine-tune of ~100 iterations entries the
-    # return barely constrains random-walk away from a start that held rows the training set does not
-    # measure (pi_command's in-place pushes). The pull bounds such drift near u / sqrt(2 lambda) (u the
-    # per-iteration step) and a direction the return keeps pushing near g / lambda.
+    # coordinates. ARS's step is a noisy estimate: over a fine-tune of ~100 iterations the entries the
+    # return barely constrains random-walk away from a start that held what the training return does not
+    # measure (pi_command's in-place pushes). The pull keeps such drift near u / sqrt(2 lambda) (u the
+    # per-iteration step) and a direction the return keeps pushing (g per iteration) near g / lambda.
+    # Tried on pi_command at 0.03 (BENCHMARKS.md, "pi_command retrained on command steps from rest").
     anchor_decay: float = 0.0
 
     def __post_init__(self) -> None:

@@ -235,6 +235,51 @@ def test_normaliser_moves_keep_the_policy():
     np.testing.assert_array_equal(np.asarray(state.M)[~MASK], 0.0)
 
 
+def test_anchor_decay_pulls_the_update_back_towards_the_start():
+    """ARSConfig.anchor_decay: the V2-t step, then M <- M - lambda (M - M0 sigma) on the mask; with the linear
+    objective the result is the exact formula's, and lambda = 0 is plain ARS."""
+    cfg = ARSConfig(directions=6, top=3, episodes_per_direction=2, episode_seconds=1.0,
+                    step_seconds=1.0, step_size=0.1, noise=0.2)
+    W = jnp.asarray(np.random.default_rng(1).normal(size=(5, 12)), jnp.float32)
+
+    def linear(m_batch, obs_mean, obs_std, bias, key):
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.einsum("pij,ij->p", m_batch, W), lengths=jnp.ones(p),
+                                 nan=jnp.zeros(p, bool), obs_sum=jnp.zeros((p, 12)),
+                                 obs_sumsq=jnp.ones((p, 12)), obs_count=jnp.ones(p))
+
+    start = M0.copy()
+    start[np.arange(5), np.arange(5) + 5] = 0.4
+    # the state has moved away from the start (as after many iterations): the pull is towards `start`
+    moved = ars.init(cfg, start, MASK, jax.random.PRNGKey(0))
+    moved = moved.replace(M=moved.M + 0.5 * jnp.asarray(MASK, jnp.float32))
+    plain, _ = ars.make_iteration(cfg, linear)(moved)
+    pulled_cfg = dataclasses.replace(cfg, anchor_decay=0.25)
+    pulled, _ = ars.make_iteration(pulled_cfg, linear, anchor=start)(moved)
+    expected = np.asarray(plain.M) - 0.25 * MASK * (np.asarray(plain.M) - start)  # normaliser at std 1
+    np.testing.assert_allclose(pulled.M, expected, rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(np.asarray(pulled.M)[~MASK], 0.0)
+    assert np.abs(np.asarray(pulled.M) - start).sum() < np.abs(np.asarray(plain.M) - start).sum()
+    with pytest.raises(ValueError, match="needs the start matrix"):
+        ars.make_iteration(pulled_cfg, linear)
+    with pytest.raises(ValueError, match="anchor_decay"):
+        ARSConfig(anchor_decay=1.0)
+
+
+def test_anchor_is_in_raw_units_under_the_normaliser():
+    """With a normaliser prior (std s), M holds M0 * s: a state at its start is not pulled at all."""
+    cfg = dataclasses.replace(TOY_CFG, episodes_per_direction=1, anchor_decay=0.5)
+    rng = np.random.default_rng(3)
+    flat = _flat_rollout(np.zeros(12, np.float32), np.full(12, 2.0, np.float32))
+    prior = {"count": 1e9, "mean": np.zeros(12), "std": np.full(12, 2.0)}  # the flat rollout's own statistics
+    start = M0.copy()
+    start[MASK] = rng.normal(size=MASK.sum()).astype(np.float32)
+    state = ars.init(cfg, start, MASK, jax.random.PRNGKey(0), normalizer_prior=prior)
+    new, metrics = ars.make_iteration(cfg, flat, anchor=start)(state)
+    assert float(metrics["update_norm"]) < 1e-5  # equal returns, at the anchor: nothing moves
+    np.testing.assert_allclose(new.M, start * 2.0, rtol=1e-5, atol=1e-5)
+
+
 def test_adam_moments_follow_the_coordinates():
     """Gradients g1 in the old coordinates, then a change M -> M diag(s), then g2 in the new ones: the
     re-expressed moments are those of an Adam that had seen g1 / s and g2 in the new coordinates."""
@@ -481,12 +526,37 @@ def test_rollouts_must_split_evenly():
         ars.make_iteration(cfg, toy_rollout, jax.devices() * 4)
 
 
+def test_a_run_saved_before_a_new_ars_field_resumes(tmp_path):
+    """A config.json written before ARSConfig grew a field (anchor_decay) resumes when the field is at its
+    default, and is another run when it is not."""
+    half = dataclasses.replace(TOY_CFG, iterations=4)
+    run_training(half, toy_rollout, M0, MASK, str(tmp_path), run_info={"task": "toy"})
+    path = tmp_path / "config.json"
+    record = json.loads(path.read_text())
+    del record["ars"]["anchor_decay"]
+    path.write_text(json.dumps(record))
+    done = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), resume=True, run_info={"task": "toy"})
+    assert int(done.iteration) == TOY_CFG.iterations
+    record = json.loads(path.read_text())
+    del record["ars"]["anchor_decay"]
+    path.write_text(json.dumps(record))
+    with pytest.raises(RunDirError, match=r"differs in \['anchor_decay'\]"):
+        run_training(dataclasses.replace(TOY_CFG, anchor_decay=0.1, iterations=8), toy_rollout, M0, MASK,
+                     str(tmp_path), resume=True, run_info={"task": "toy"})
+
+
 # --- command line ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("args, code, text", [
     (["--help"], 0, "--episodes-per-direction"),
     (["--task", "walk"], 2, "invalid choice: 'walk'"),
     (["--task", "slope", "--preset", "huge"], 2, "invalid choice: 'huge'"),
+    (["--task", "command", "--randomization", "push_force=5"], 2, "expected LO,HI"),
+    (["--task", "command", "--randomization", "pushes=1"], 2, "FIELD one of"),
+    (["--task", "command", "--randomization", "push_probability=1.5"], 2, "must be in [0, 1]"),
+    (["--task", "command", "--randomization", "torque_speed=maybe"], 2, "expected true or false"),
+    (["--task", "command", "--no-randomize", "--randomization", "push_probability=1"], 2, "--no-randomize turns off"),
+    (["--task", "command", "--algo", "ppo", "--anchor-decay", "0.1"], 2, "--anchor-decay: ARS options"),
 ])
 def test_cli_arguments(args, code, text):
     done = subprocess.run([sys.executable, "-m", "mjx_digit.train", *args], cwd=REPO,
@@ -589,3 +659,18 @@ def test_progress_bar_redraws_on_a_terminal_and_prints_lines_otherwise():
     assert terminal.getvalue().startswith("\r[############............] it 1/2")
     assert terminal.getvalue().count("\n") == 1 and "12,345 env-steps/s" in terminal.getvalue()
     assert log.getvalue().splitlines()[1].startswith("it 2/2  return mean 1.500 best 2.000")
+
+
+def test_randomization_overrides_parse_into_the_config():
+    """train --randomization FIELD=VALUE: each field with its own kind, the rest at RandomizationConfig's
+    defaults, randomisation on."""
+    import argparse
+
+    from mjx_digit.config import RandomizationConfig
+    from mjx_digit.train import randomization_from_args
+
+    got = randomization_from_args(["push_probability=1.0", "push_force=50,150", "max_delay_steps=3",
+                                   "torque_speed=false"], argparse.ArgumentParser())
+    assert got == dataclasses.replace(RandomizationConfig(enabled=True), push_probability=1.0,
+                                      push_force=(50.0, 150.0), max_delay_steps=3, torque_speed=False)
+    assert randomization_from_args([], argparse.ArgumentParser()) == RandomizationConfig(enabled=True)
