@@ -84,7 +84,7 @@ class ARSConfig:
     # return barely constrains random-walk away from a start that held what the training return does not
     # measure (pi_command's in-place pushes). The pull keeps such drift near u / sqrt(2 lambda) (u the
     # per-iteration step) and a direction the return keeps pushing (g per iteration) near g / lambda.
-    # Tried on pi_command at 0.03 (BENCHMARKS.md, "pi_command retrained on command steps from rest").
+    # Tried on pi_command at 0.03 (BENCHMARKS.md, "pi_command on command steps from rest").
     anchor_decay: float = 0.0
 
     def __post_init__(self) -> None:
