@@ -158,19 +158,25 @@ def test_normalizer_merge_matches_numpy():
     np.testing.assert_array_equal(off[1], 1.0)
 
 
+def _linear_rollout(W):
+    """A rollout_fn with the linear objective r(M) = <W, M>, its observations of mean 0 and std 1 (the
+    normaliser stays where it starts, so M is not moved by it)."""
+
+    def linear(m_batch, obs_mean, obs_std, bias, key):
+        p = m_batch.shape[0]
+        return ars.RolloutResult(returns=jnp.einsum("pij,ij->p", m_batch, W), lengths=jnp.ones(p),
+                                 nan=jnp.zeros(p, bool), obs_sum=jnp.zeros((p, 12)),
+                                 obs_sumsq=jnp.ones((p, 12)), obs_count=jnp.ones(p))
+
+    return linear
+
+
 def test_update_is_the_v2t_formula():
     """With a linear objective r(M) = <W, M> the update can be written down exactly."""
     cfg = ARSConfig(directions=6, top=3, episodes_per_direction=2, episode_seconds=1.0,
                     step_seconds=1.0, step_size=0.1, noise=0.2)
     W = jnp.asarray(np.random.default_rng(1).normal(size=(5, 12)), jnp.float32)
-
-    def linear(m_batch, obs_mean, obs_std, bias, key):
-        p = m_batch.shape[0]
-        # observations of mean 0 and std 1: the normaliser stays where it starts, so M is not moved
-        return ars.RolloutResult(returns=jnp.einsum("pij,ij->p", m_batch, W), lengths=jnp.ones(p),
-                                 nan=jnp.zeros(p, bool), obs_sum=jnp.zeros((p, 12)),
-                                 obs_sumsq=jnp.ones((p, 12)), obs_count=jnp.ones(p))
-
+    linear = _linear_rollout(W)
     state = _state(cfg)
     new, metrics = ars.make_iteration(cfg, linear)(state)
     _, key_noise, _ = jax.random.split(state.key, 3)
@@ -240,14 +246,7 @@ def test_anchor_decay_pulls_the_update_back_towards_the_start():
     objective the result is the exact formula's, and lambda = 0 is plain ARS."""
     cfg = ARSConfig(directions=6, top=3, episodes_per_direction=2, episode_seconds=1.0,
                     step_seconds=1.0, step_size=0.1, noise=0.2)
-    W = jnp.asarray(np.random.default_rng(1).normal(size=(5, 12)), jnp.float32)
-
-    def linear(m_batch, obs_mean, obs_std, bias, key):
-        p = m_batch.shape[0]
-        return ars.RolloutResult(returns=jnp.einsum("pij,ij->p", m_batch, W), lengths=jnp.ones(p),
-                                 nan=jnp.zeros(p, bool), obs_sum=jnp.zeros((p, 12)),
-                                 obs_sumsq=jnp.ones((p, 12)), obs_count=jnp.ones(p))
-
+    linear = _linear_rollout(jnp.asarray(np.random.default_rng(1).normal(size=(5, 12)), jnp.float32))
     start = M0.copy()
     start[np.arange(5), np.arange(5) + 5] = 0.4
     # the state has moved away from the start (as after many iterations): the pull is towards `start`
