@@ -91,8 +91,10 @@ case "$stage" in
     # (train --command-step; the default 0.2 never shows the step from standing to 0.5 m/s),
     # +init starts from the committed experiments/policies/TASK.npz (train --init) instead of the hand-tuned
     # start; +anchor pulls each update back towards the start by ${ANCHOR:-0.03} (train --anchor-decay);
-    # +pushy pushes every training episode (${PUSH_P:-1.0}) with ${PUSH_FORCE:-50,150} N (train --randomization);
-    # named TASK[_dense][_rand|_fixed][_wide][_bigstep][_init][_long][_anchor][_pushy][_seedSEED]
+    # +pushy pushes every training episode (${PUSH_P:-1.0}) with ${PUSH_FORCE:-50,150} N (train --randomization;
+    # PUSH_WINDOW=LO,HI: when, s), +inplace (command) walks ${IN_PLACE:-0.25} of the rollouts in place all
+    # episode (train --in-place-share);
+    # named TASK[_dense][_rand|_fixed][_wide][_bigstep][_init][_long][_anchor][_pushy][_inplace][_seedSEED]
     base_of() { echo "${1%@*}"; }
     task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
     name_of() { b=$(base_of "$1"); n="${b%%+*}"
@@ -105,6 +107,7 @@ case "$stage" in
                 case "$b" in *+long*) n="${n}_long" ;; esac
                 case "$b" in *+anchor*) n="${n}_anchor" ;; esac
                 case "$b" in *+pushy*) n="${n}_pushy" ;; esac
+                case "$b" in *+inplace*) n="${n}_inplace" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
@@ -113,7 +116,9 @@ case "$stage" in
     long_of() { case "$1" in *+long*) echo --episode-seconds "${LONG_SECONDS:-12}" ;; esac; }
     anchor_of() { case "$1" in *+anchor*) echo --anchor-decay "${ANCHOR:-0.03}" ;; esac; }
     pushy_of() { case "$1" in *+pushy*) echo --randomization "push_probability=${PUSH_P:-1.0}" \
-                                              --randomization "push_force=${PUSH_FORCE:-50,150}" ;; esac; }
+                                              --randomization "push_force=${PUSH_FORCE:-50,150}" \
+                                              $([ -n "${PUSH_WINDOW:-}" ] && echo --randomization "push_window=$PUSH_WINDOW") ;; esac; }
+    inplace_of() { case "$1" in *+inplace*) echo --in-place-share "${IN_PLACE:-0.25}" ;; esac; }
     init_of() { case "$1" in *+init*) echo --init "experiments/policies/$(task_of "$1").npz" ;; esac; }
     rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
                 *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
@@ -143,7 +148,7 @@ case "$stage" in
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
-        $(anchor_of "$spec") $(pushy_of "$spec") --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
+        $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do

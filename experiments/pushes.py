@@ -6,6 +6,11 @@ Subcommands (each writes under experiments/results/<name>[-quick]/, or --out):
 - `recovery`: success rate over push magnitude x direction (0.1 s pushes on the torso at t = 4 s) while
   walking in place (pi_command, v_x^d = 0) and at 0.3 m/s; all magnitude x direction scenarios of one
   condition are one `evaluation.run` call. -> push_recovery/: results.json, results.csv, push_recovery.png
+- `phase`: success rate against the push's time, a 120 N 0.1 s push to the front, left and right at ten times
+  0.1 s apart (3.0 ... 3.9 s: the event-timed steps last 0.44-0.46 s, so the times cover every phase of a
+  stride) while each committed policy walks in place; the share over the stride per direction is issue 15's
+  phase-resolved push row (targets.py). One `evaluation.run` call per policy.
+  -> push_phase/: results.json, results.csv, push_phase.png
 - `portrait`: phase portraits (q vs qdot) of the left hip roll, hip pitch and knee of pi_command walking in
   place, pushed sideways, coloured before / the 2 s after / later; and whether the orbit returned to the
   pre-push limit cycle. -> phase_portrait/: results.json, timeseries[_<backend>].csv, phase_portrait.png
@@ -29,7 +34,9 @@ import common  # noqa: E402
 from mjx_digit import cli_args  # noqa: E402
 
 NAME = "pushes"
-RECOVERY, PORTRAIT, STAIRS = "push_recovery", "phase_portrait", "stair_actions"
+RECOVERY, PHASE, PORTRAIT, STAIRS = "push_recovery", "push_phase", "phase_portrait", "stair_actions"
+PHASE_TIMES = tuple(round(3.0 + 0.1 * i, 1) for i in range(10))  # s: every phase of a stride
+PHASE_DIRECTIONS = (0.0, 90.0, 270.0)  # deg: front, left, right (issue 15: to the side and to the front)
 JOINTS = ("hip_roll", "hip_pitch", "knee")  # left leg, model.ACTUATED names
 AFTER_S = 2.0  # s: the "during/after" colour window of the portrait
 RETURN_TOL = 0.10  # relative orbit distance under which the portrait counts as back on the limit cycle ...
@@ -217,6 +224,94 @@ def _atomic_png(fig, path, plt):
     # colorbar over several axes does not mix with tight_layout; save without it
     common.write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
     plt.close(fig)
+
+
+# ------------------------------------------------------------------------------------------- phase
+
+def _phase_policies(text: str | None) -> dict[str, str]:
+    """{label: policy}: the label is the task name (slope|stair|command) or the file's stem."""
+    words = [w.strip() for w in (text or ",".join(common.POLICY)).split(",") if w.strip()]
+    if not words:
+        common.fail("--policies: empty list")
+    out = {}
+    for w in words:
+        label = w if w in common.POLICY else pathlib.Path(w).stem
+        if label in out:
+            common.fail(f"--policies: {w!r} is named twice")
+        out[label] = _policy(w, "command")
+    return out
+
+
+def phase(args, argv) -> dict:
+    from mjx_digit import evaluation
+
+    times = _floats(args.push_times if args.push_times is not None else ("2.0,2.2" if args.quick else ",".join(f"{t:g}" for t in PHASE_TIMES)),
+                    "push-times", 0.0, 3600.0)
+    dirs = _floats(args.directions if args.directions is not None else ",".join(f"{d:g}" for d in PHASE_DIRECTIONS),
+                   "directions", -360.0, 360.0)
+    mags = _floats(args.magnitudes if args.magnitudes is not None else "120", "magnitudes", 0.0, 2000.0)
+    if len(mags) != 1:
+        common.fail(f"--magnitudes: phase pushes with one force, got {len(mags)}")
+    episodes = args.episodes if args.episodes is not None else (1 if args.quick else 16)
+    seconds = _positive(args.seconds if args.seconds is not None else (4.0 if args.quick else 10.0), "seconds")
+    late = [t for t in times if t >= seconds]
+    if late:
+        common.fail(f"--push-times {', '.join(_fmt(t) for t in late)} must lie before --seconds {seconds:g}")
+    dur = _positive(args.push_seconds, "push-seconds")
+    policies = _phase_policies(args.policies)
+    specs = [(d, t, f"{mags[0]:g},{dur:g},{d:g},{t:g}") for d in dirs for t in times]
+    for _, _, spec in specs:
+        _push_spec(spec)
+    out = common.out_dir(args, PHASE)
+    results, rows = {}, []
+    for label, policy in policies.items():
+        scen = [evaluation.Scenario(terrain="flat", speed=0.0, pushes=(spec,)) for _, _, spec in specs]
+        results[label] = {"policy": policy}
+        for backend in common.backends(args):
+            r = _run(policy, scen, episodes, seconds, backend, args)
+            succ = np.asarray([s["success_rate"] for s in r.summaries]).reshape(len(dirs), len(times))
+            results[label][backend] = {
+                "success_rate": succ,  # (directions, times)
+                "over_stride": succ.mean(axis=1),  # per direction: a push at a time drawn uniformly over the stride
+                "worst_time_s": [times[int(np.argmin(row))] for row in succ], "worst": succ.min(axis=1),
+                "wall_s": r.wall_s}
+            for (d, t, _), v in zip(specs, succ.ravel()):
+                rows.append({"policy": label, "backend": backend, "direction_deg": d, "push_at_s": t,
+                             "success_rate": float(v), "episodes": episodes})
+            print(f"{label} {backend}: over the stride " + ", ".join(
+                f"{_fmt(d)} deg {v:.2f}" for d, v in zip(dirs, succ.mean(axis=1))) + f", {r.wall_s:.1f} s", flush=True)
+    doc = {"experiment": PHASE, "quick": bool(args.quick), "command": _command_line(argv), "magnitude_n": mags[0],
+           "push_seconds": dur, "directions_deg": dirs, "push_times_s": times, "episodes": episodes, "seconds": seconds,
+           "seed": args.seed, "backends": list(common.backends(args)), "results": results}
+    common.write_json(out / "results.json", doc)
+    common.write_csv(out / "results.csv", rows)
+    _phase_figure(doc, out / "push_phase.png")
+    print(f"wrote {out}")
+    return doc
+
+
+def _phase_figure(doc, path):
+    dirs, backs = doc["directions_deg"], doc["backends"]
+    fig, axes = common.figure(len(backs), len(dirs), figsize=(3.6 * len(dirs) + 0.6, 3.2 * len(backs)), squeeze=False,
+                              sharey=True)
+    styles = ({"ls": "--", "marker": "s", "ms": 8}, {"ls": ":", "marker": "o"}, {"ls": "-", "marker": "^"},
+              {"ls": "-.", "marker": "v"})
+    for i, b in enumerate(backs):
+        for j, d in enumerate(dirs):
+            ax = axes[i][j]
+            for k, (label, res) in enumerate(doc["results"].items()):
+                ax.plot(doc["push_times_s"], np.asarray(res[b]["success_rate"], float)[j],
+                        label=f"{label} ({res[b]['over_stride'][j]:.2f})", **styles[k % len(styles)])
+            ax.axhline(0.8, color="grey", lw=0.8, ls="--")
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_title(f"{_fmt(d)} deg ({ {0.0: 'front', 90.0: 'left', 270.0: 'right', 180.0: 'back'}.get(d % 360, '') }), {b}",
+                         fontsize=9)
+            ax.set_xlabel("push at (s)")
+            ax.legend(loc="lower left", fontsize=7, title="over the stride", title_fontsize=7)
+        axes[i][0].set_ylabel(f"recovered ({doc['episodes']} x {doc['seconds']:g} s)")
+    fig.suptitle(f"{doc['magnitude_n']:g} N, {doc['push_seconds']:g} s pushes while walking in place, against the push's time",
+                 fontsize=9)
+    common.save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------------------- portrait
@@ -474,6 +569,27 @@ def report(results_root: pathlib.Path) -> str:
         parts.append(f"\n![push recovery]({_rel(d, results_root, 'push_recovery.png')})\n")
         parts.append(f"Made by `{doc['command']}`.\n")
 
+    d, doc = _pick(results_root, PHASE)
+    parts.append("\n### Push recovery against the push's time\n")
+    if doc is None:
+        parts.append("No results yet: run `python experiments/pushes.py phase [--quick]`.\n")
+    else:
+        times = doc["push_times_s"]
+        parts.append(f"{doc['magnitude_n']:g} N, {doc['push_seconds']:g} s pushes while walking in place, at "
+                     f"{', '.join(_fmt(t) for t in times)} s, {doc['episodes']} episode(s) of {doc['seconds']:g} s per "
+                     f"cell{' (quick)' if doc['quick'] else ''}. Share recovered over the push times (a push at a time "
+                     f"drawn over the stride), and the worst time, per direction (deg: 0 forward, 90 left, 270 right):\n")
+        for b in doc["backends"]:
+            parts.append(f"\n{b}:\n")
+            parts.append("| policy | " + " | ".join(f"{_fmt(x)} deg" for x in doc["directions_deg"]) + " |")
+            parts.append("|---" * (len(doc["directions_deg"]) + 1) + "|")
+            for label, res in doc["results"].items():
+                c = res[b]
+                parts.append(f"| {label} | " + " | ".join(f"{v:.2f} (worst {w:.2f} at {_fmt(t)} s)" for v, w, t in
+                                                         zip(c["over_stride"], c["worst"], c["worst_time_s"])) + " |")
+        parts.append(f"\n![push recovery against the push's time]({_rel(d, results_root, 'push_phase.png')})\n")
+        parts.append(f"Made by `{doc['command']}`.\n")
+
     d, doc = _pick(results_root, PORTRAIT)
     parts.append("\n### Phase portrait under a lateral push\n")
     if doc is None:
@@ -554,7 +670,7 @@ def _stairs_line(doc, b) -> str:
 
 def build_parser():
     p = common.parser(NAME, __doc__)
-    sub_names = ("recovery", "portrait", "stair-actions")
+    sub_names = ("recovery", "phase", "portrait", "stair-actions")
     p.add_argument("command", help=f"one of {', '.join(sub_names)}")
     p.add_argument("--policy", default=None, help="slope|stair|command, a hand-tuned name or a .npz (default: the task's)")
     p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length (s)")
@@ -565,6 +681,9 @@ def build_parser():
     g.add_argument("--episodes", type=cli_args.positive_int, default=None, help="episodes per cell (default 16; quick 1)")
     g.add_argument("--push-at", type=float, default=None, help="push start, s (default 4)")
     g.add_argument("--push-seconds", type=float, default=0.1, help="push duration, s (default 0.1)")
+    g = p.add_argument_group("phase (also --directions, default 0,90,270; --magnitudes, one force, default 120; --episodes; --push-seconds)")
+    g.add_argument("--policies", default=None, help="comma list of tasks (slope|stair|command) or .npz files (default the three)")
+    g.add_argument("--push-times", default=None, help="push starts, s (default 3.0,3.1,...,3.9; quick 2.0,2.2)")
     g = p.add_argument_group("portrait")
     g.add_argument("--push", default=None, help="push spec N,SECONDS,DIRECTION_DEG[,AT_S] (default 120,0.1,90,6; quick 80,0.1,90,3)")
     g.add_argument("--speed", type=float, default=None, help="v_x^d, m/s (default 0)")
@@ -585,7 +704,7 @@ def main(argv=None) -> int:
         return int(e.code or 0) and common.EXIT_BAD_INPUT
     if args.command not in subs:
         common.fail(f"unknown subcommand {args.command!r}: expected one of {', '.join(subs)}")
-    {"recovery": recovery, "portrait": portrait, "stair-actions": stair_actions}[args.command](args, argv)
+    {"recovery": recovery, "phase": phase, "portrait": portrait, "stair-actions": stair_actions}[args.command](args, argv)
     return 0
 
 

@@ -9,6 +9,7 @@ Most rows come from the Section V experiments' results folders (experiments/resu
 | pi_slope on varying slopes and sinusoids it was not trained on | cot/ (each terrain 16 x 20 s) |
 | all: the above under mass +-15 %, friction 0.5 / 1.2, +5 ms delay | robustness/ (16 x 20 s per cell) |
 | all: the sim-to-sim gate (issue 15's "Sim-to-sim gate") | gate/TASK.json (`python -m mjx_digit.gate POLICY --out ...`) |
+| all: the in-place pushes at every phase of a stride (front, left, right at 3.0, 3.1, ..., 3.9 s; >= 80 % per direction over the ten times) | push_phase/ (`python experiments/pushes.py phase`) |
 
 and the two rows no other experiment measures are measured here (`python experiments/targets.py`, native,
 the three committed policies):
@@ -167,6 +168,22 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         out.append({"policy": f"pi_{task}", "target": "recovers from 120 N, 0.1 s pushes, side and front, in place (>= 80 % each)",
                     "measured": ", ".join(f"{k} {v:.2f}" for k, v in p.items()), "met": min(p.values()) >= WALK_SHARE,
                     "source": "targets/"})
+
+    phase, phf = common.load_results(root, "push_phase")
+    for task in TASKS:  # the push at every phase of a stride (pushes.py phase): the row above samples one phase
+        target = "recovers from 120 N, 0.1 s pushes, side and front, in place, at every phase of a stride (>= 80 % each over the stride)"
+        res = (phase or {}).get("results", {}).get(task, {})
+        cell = res.get(NATIVE)
+        if cell is None or pathlib.Path(res.get("policy", "")).resolve() != pathlib.Path(common.POLICY[task]).resolve():
+            out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
+                        "source": "push_phase/ (run pushes.py phase)"})
+            continue
+        names = {0.0: "front", 90.0: "left", 270.0: "right"}
+        parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
+                 for d, v, w, t in zip(phase["directions_deg"], cell["over_stride"], cell["worst"], cell["worst_time_s"])]
+        times = phase["push_times_s"]
+        out.append({"policy": f"pi_{task}", "target": target + f" ({times[0]:g}-{times[-1]:g} s, {len(times)} times)",
+                    "measured": ", ".join(parts), "met": min(cell["over_stride"]) >= WALK_SHARE, "source": f"{phf}/"})
 
     for task in TASKS:  # the sim-to-sim gate (python -m mjx_digit.gate ... --out gate/TASK.json)
         path = root / "gate" / f"{task}.json"

@@ -36,6 +36,14 @@ def positive(s: str) -> float:
     return v
 
 
+def share(s: str) -> float:
+    """A finite float in [0, 1]."""
+    v = finite(s)
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be a share in [0, 1], got {s}")
+    return v
+
+
 def positive_int(s: str) -> int:
     """A whole number >= 1."""
     try:

@@ -278,6 +278,11 @@ class EnvConfig:
     command_vy_range: tuple = (-0.15, 0.15)
     # Off: the command moves only at the episode's constant rate (evaluation); on: the schedule above.
     random_commands: bool = True
+    # Command task in training: the share of rollouts (each antithetic pair its own draw) whose command is
+    # zero and stays so the whole episode, walking in place; with pushes in the randomisation these are
+    # issue 15's in-place push episodes, which the schedule above almost never shows (BENCHMARKS.md "Push
+    # recovery against the push's time"). 0: every rollout follows the schedule (the committed policies).
+    command_in_place_share: float = 0.0
     # Rewards (Section IV-A): Gaussian kernels G_w(x) = exp(-w x^2) and the progress term W dx
     w_roll: float = 45.0  # rad^-2
     w_pitch: float = 45.0  # rad^-2

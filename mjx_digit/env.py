@@ -34,7 +34,7 @@ from mjx_digit.model import GROUNDS, indices, load_mj_model, model_sha256, put_m
 # fold_in data of the keys of observation noise and of the rollouts' dynamics draws: fold_in(key, d) equals
 # split(key, n)[d] for d < n, so a small d would repeat a key already in use (the step's command key, the
 # rollout's episode key: split(key)[1])
-OBS_NOISE_STREAM, DYNAMICS_STREAM = 0x0B5E_0001, 0x0D1A_0001
+OBS_NOISE_STREAM, DYNAMICS_STREAM, IN_PLACE_STREAM = 0x0B5E_0001, 0x0D1A_0001, 0x1A9A_0001
 # "walk": the gait controller under the linear policy (Section III); "stand": the joint PD hold; "joint": the
 # baseline's joint-space controller (joint_space.py: 12 PD targets around the stand pose, its own observation)
 CONTROLLERS = ("walk", "stand", "joint")
@@ -61,6 +61,7 @@ class EnvState(NamedTuple):
     dyn: randomize.Dynamics  # this episode's dynamics (nominal unless randomised; the model part is applied by episode)
     jc_prev: gait.JointCommand  # the last step's joint command (what a delayed command still applies)
     command_goal: object  # (3,) where each component's command_rate stops (evaluation: a ramp to a speed); +-NO_GOAL: never
+    in_place: object  # () bool, the command is held at zero all episode (EnvConfig.command_in_place_share)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,12 +213,13 @@ def nominal_dynamics(mx) -> randomize.Dynamics:
 
 
 def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=None, pushes=None, dyn=None,
-          command_goal=None) -> EnvState:
+          command_goal=None, in_place=None) -> EnvState:
     """A new episode: the stand pose with joint noise, on terrain `ter` (which mx must carry).
     command: the initial (v_x^d, v_y^d, phi^d), None draws the task's (training); command_rate: its
     constant rate of change where commands are not drawn (default 0); command_goal: (3,) where each
     component's rate stops (None: never, unbounded_goal; ramp_command); pushes: (K, 4) (disturbance.py);
-    dyn: randomize.Dynamics (None: nominal), whose model part `mx` must carry already (episode applies it)."""
+    dyn: randomize.Dynamics (None: nominal), whose model part `mx` must carry already (episode applies it);
+    in_place: () bool, the command is zero and stays so all episode (None: False)."""
     ix = indices()
     k_noise, k_cmd, k_next = jax.random.split(key, 3)
     if env.ground == "boxes":
@@ -226,6 +228,8 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     meas = state.measurement_from_mjx(ix, d)
     robot = state.from_measurement(meas, jnp)
     command = _initial_command(env, k_cmd) if command is None else jnp.asarray(command, jnp.float32)
+    in_place = jnp.asarray(False) if in_place is None else jnp.asarray(in_place, bool)
+    command = jnp.where(in_place, 0.0, command)
     rate = jnp.zeros(3) if command_rate is None else jnp.asarray(command_rate, jnp.float32)
     goal = unbounded_goal(rate) if command_goal is None else jnp.asarray(command_goal, jnp.float32)
     pushes = jnp.zeros((0, 4)) if pushes is None else jnp.asarray(pushes, jnp.float32)
@@ -236,7 +240,7 @@ def reset(env: Env, mx, key, ter: terrain.Terrain, command=None, command_rate=No
     if env.controller == "joint":
         obs = _joint_obs(env, robot, command, 0, hold)
     return EnvState(d, gs, robot, obs, command, ter, k_next, jnp.asarray(0, jnp.int32), jnp.asarray(0.0), false, false,
-                    false, rate, pushes, jnp.zeros(2), meas, meas, dyn, hold, goal)
+                    false, rate, pushes, jnp.zeros(2), meas, meas, dyn, hold, goal, in_place)
 
 
 def _q_nominal():
@@ -295,7 +299,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     meas = state.measurement_from_mjx(ix, d)
     robot = state.from_measurement(meas, jnp, pose)
     key, k_cmd = jax.random.split(s.key)
-    command = _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate, s.command_goal)
+    command = jnp.where(s.in_place, s.command, _next_command(env, s.command, s.t + 1, k_cmd, s.command_rate, s.command_goal))
     gs, obs = gait.observe(s.gait, robot, command, env.ctrl, jnp)
     if env.controller == "joint":
         obs = _joint_obs(env, robot, command, s.t + 1, jc)
@@ -313,7 +317,7 @@ def step(env: Env, mx, s: EnvState, action) -> EnvState:
     work = jnp.where(nan, 0.0, jnp.stack([work_abs, work_pos]))
     return EnvState(d, gs, robot, obs, command, s.terrain, key, s.t + 1, r, done, s.nan | (nan & alive),
                     s.fell | ((fell | nan) & alive), s.command_rate, s.pushes, work, meas, pose, s.dyn, jc,
-                    s.command_goal)
+                    s.command_goal, s.in_place)
 
 
 class StepLog(NamedTuple):
@@ -348,13 +352,13 @@ class EpisodeStats(NamedTuple):
 
 
 def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_rate=None, pushes=None, log: bool = False,
-            dyn=None, command_goal=None):
+            dyn=None, command_goal=None, in_place=None):
     """One episode of the linear policy pi(s) = M s (normalised), or of the joint controller's MLP (`act`),
     pure and scan-compiled: the one MJX episode loop, for training (make_rollout_fn, brax_env's trainers
     step the same env.step) and evaluation (evaluation.py). Returns EpisodeStats,
     and with `log` (static) also the StepLog of every control step (leading axis time). dyn: the
     episode's randomize.Dynamics (None: the model as it is); the policy then sees noisy observations
-    (the normaliser's statistics are of what it sees)."""
+    (the normaliser's statistics are of what it sees); in_place: reset's."""
     ix = indices()
     if dyn is not None:
         mx = randomize.apply(mx, dyn)
@@ -388,7 +392,7 @@ def episode(env: Env, mx, M, mean, std, offset, key, ter, command=None, command_
                                 force=force, live=counts, nan=s2.nan))
         return (s2, acc), out
 
-    s0 = reset(env, mx, key, ter, command, command_rate, pushes, dyn, command_goal)
+    s0 = reset(env, mx, key, ter, command, command_rate, pushes, dyn, command_goal, in_place)
     zeros, zero = jnp.zeros(env.obs_dim), jnp.asarray(0.0)
     (s, acc), out = jax.lax.scan(body, (s0, (zeros, zeros, zero, metrics.init(jnp))), None, length=env.n_control)
     rewards, logs = out if log else (out, None)
@@ -403,6 +407,7 @@ def make_rollout_fn(env: Env, offset):
     mx = put_mjx(env.mj_model())
     offset = jnp.asarray(offset)
     rnd = env.randomization
+    share = env.env.command_in_place_share if env.task == "command" else 0.0
 
     def rollout_fn(M_batch, mean, std, bias, key):
         P = M_batch.shape[0]
@@ -413,15 +418,20 @@ def make_rollout_fn(env: Env, offset):
         ters = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), ters)
         keys = jax.random.split(k_ep, half)
         keys = jnp.concatenate([keys, keys])
+        # the command task's in-place share: every antithetic pair its own draw (all False at share 0)
+        in_place = jax.random.uniform(jax.random.fold_in(key, IN_PLACE_STREAM), (half,)) < share
+        in_place = jnp.concatenate([in_place, in_place])
         mx_b, axes = ground.batch(mx, ters, env.ground, env.terrain_cfg)
         if rnd.enabled:  # every pair of antithetic members its own dynamics and push (randomize.py)
             dyn, pushes = randomize.draw(jax.random.fold_in(key, DYNAMICS_STREAM), half, rnd, mx.nbody, mx.nv, OBS_SCALE_PRIOR)
             dyn, pushes = jax.tree_util.tree_map(lambda x: jnp.concatenate([x, x]), (dyn, pushes))
-            one = lambda m, M, k, t, dy, pu: episode(env, m, M, mean, std, member_offset, k, t, pushes=pu, dyn=dy)  # noqa: E731
-            st = jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0))(mx_b, M_batch, keys, ters, dyn, pushes)
+            one = lambda m, M, k, t, ip, dy, pu: episode(env, m, M, mean, std, member_offset, k, t, pushes=pu, dyn=dy,  # noqa: E731
+                                                         in_place=ip)
+            st = jax.vmap(one, in_axes=(axes, 0, 0, 0, 0, 0, 0))(mx_b, M_batch, keys, ters, in_place, dyn, pushes)
         else:
-            run = jax.vmap(lambda m, M, k, t: episode(env, m, M, mean, std, member_offset, k, t), in_axes=(axes, 0, 0, 0))
-            st = run(mx_b, M_batch, keys, ters)
+            run = jax.vmap(lambda m, M, k, t, ip: episode(env, m, M, mean, std, member_offset, k, t, in_place=ip),
+                           in_axes=(axes, 0, 0, 0, 0))
+            st = run(mx_b, M_batch, keys, ters, in_place)
         return ars.RolloutResult(
             returns=st.ret, lengths=st.length, nan=st.nan, obs_sum=st.obs_sum, obs_sumsq=st.obs_sumsq, obs_count=st.obs_count
         )
@@ -454,13 +464,15 @@ def export_fields(env: Env, offset) -> dict:
 
 def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = "",
               randomization: RandomizationConfig = RandomizationConfig(), terrain_set: str = "paper",
-              command_step: float | None = None):
+              command_step: float | None = None, in_place_share: float | None = None):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
     episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's;
     randomization: the dynamics randomisation of the rollouts (randomize.py; off by default);
     terrain_set: terrain.TERRAIN_SETS, the paper's training terrains or our wider ones;
     command_step: the command task's bound on a change of v_x^d (m/s; the first one from rest included),
-    None EnvConfig.command_dvx: 0.5 lets training see the step from standing to the range's top."""
+    None EnvConfig.command_dvx: 0.5 lets training see the step from standing to the range's top;
+    in_place_share: the command task's share of rollouts walking in place all episode (None:
+    EnvConfig.command_in_place_share, 0)."""
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
@@ -476,6 +488,12 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
         if not (math.isfinite(command_step) and command_step > 0):
             raise ValueError(f"command_step must be a finite speed > 0 m/s, got {command_step}")
         env_cfg = dataclasses.replace(env_cfg, command_dvx=float(command_step))
+    if in_place_share is not None:
+        if task != "command":
+            raise ValueError(f"in_place_share is a share of the command task's rollouts; the {task} task has no commands")
+        if not 0.0 <= in_place_share <= 1.0:
+            raise ValueError(f"in_place_share must be a share in [0, 1], got {in_place_share}")
+        env_cfg = dataclasses.replace(env_cfg, command_in_place_share=float(in_place_share))
     env = Env(task, env=env_cfg, ground=ground, randomization=randomization, terrain_set=terrain_set)
     if env.ground == "flat" and task != "command":
         raise ValueError(f"the {task} task's terrains need a ground that carries them (hfield or boxes), not a plane")

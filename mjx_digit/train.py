@@ -25,7 +25,7 @@ import jax
 import numpy as np
 
 from mjx_digit import ars, cli_args, runlog
-from mjx_digit.config import ALGOS, BASELINE_PRESETS, PRESETS, ARSConfig, RandomizationConfig
+from mjx_digit.config import ALGOS, BASELINE_PRESETS, PRESETS, ARSConfig, EnvConfig, RandomizationConfig
 from mjx_digit.policy import TASKS, offset_with_bias
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
 ENV_TIMING_KEYS = ("episode_seconds", "step_seconds")  # extra_info values that override the preset
@@ -66,6 +66,12 @@ def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -
     for name, value in defaults.items():  # a field added since the run was saved, at its default
         if isinstance(saved.get("ars"), dict) and name not in saved["ars"]:
             saved["ars"][name] = value
+    saved_env = saved.get("run", {}).get("env", {})
+    saved_env = saved_env.get("env") if isinstance(saved_env, dict) else None
+    if isinstance(saved_env, dict):  # the same for the environment's fields (config.EnvConfig)
+        env_defaults = json.loads(json.dumps(dataclasses.asdict(EnvConfig()), default=_json_value))
+        for name, value in env_defaults.items():
+            saved_env.setdefault(name, value)
     for record in (saved, current):
         record["ars"].pop("iterations", None)
         init = record.get("run", {}).get("init")
@@ -276,6 +282,10 @@ def _parser() -> argparse.ArgumentParser:
                         help="command task: the bound on each change of v_x^d, the first one from rest included "
                              "(default config.EnvConfig.command_dvx, 0.2; 0.5 trains the step from standing to "
                              "0.5 m/s that the default never shows)")
+    parser.add_argument("--in-place-share", type=cli_args.share, metavar="P",
+                        help="command task: the share of training rollouts whose command is zero all episode, "
+                             "walking in place (config.EnvConfig.command_in_place_share, default 0); with pushes "
+                             "in the randomisation, the in-place push recovery of issue 15")
     parser.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=None,
                         help="dynamics randomisation of the rollouts (masses, friction, motor strength, damping, "
                              "command delay, observation noise, pushes, the robot's contact and motor limits; "
@@ -377,7 +387,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                         if args.randomize is not False else {}),
                                                      terrain_set=args.terrain_set,
                                                      **({"command_step": args.command_step}
-                                                        if args.command_step is not None else {}))
+                                                        if args.command_step is not None else {}),
+                                                     **({"in_place_share": args.in_place_share}
+                                                        if args.in_place_share is not None else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
@@ -481,6 +493,7 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
                                      ("--dense", args.dense), ("--init", args.init),
                                      ("--randomization", bool(args.randomization)),
                                      ("--command-step", args.command_step is not None),
+                                     ("--in-place-share", args.in_place_share is not None),
                                      ("--terrain-set", args.terrain_set != "paper")) if on]
     if given:
         parser.error(f"{' '.join(given)}: ARS options, not taken by "

@@ -27,7 +27,7 @@ import optax
 import pytest
 
 from mjx_digit import ars
-from mjx_digit.config import ARSConfig
+from mjx_digit.config import ARSConfig, EnvConfig
 from mjx_digit.train import ProgressBar, RunDirError, run_training
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -544,6 +544,28 @@ def test_a_run_saved_before_a_new_ars_field_resumes(tmp_path):
                      str(tmp_path), resume=True, run_info={"task": "toy"})
 
 
+def test_a_run_saved_before_a_new_environment_field_resumes(tmp_path):
+    """The same for config.EnvConfig (command_in_place_share): a record without the field resumes at its
+    default and is another run otherwise."""
+    half = dataclasses.replace(TOY_CFG, iterations=4)
+    info = lambda share: {"task": "toy", "env": {"env": EnvConfig(command_in_place_share=share)}}  # noqa: E731
+    run_training(half, toy_rollout, M0, MASK, str(tmp_path), run_info=info(0.0))
+    path = tmp_path / "config.json"
+
+    def drop_field():
+        record = json.loads(path.read_text())
+        del record["run"]["env"]["env"]["command_in_place_share"]
+        path.write_text(json.dumps(record))
+
+    drop_field()
+    done = run_training(TOY_CFG, toy_rollout, M0, MASK, str(tmp_path), resume=True, run_info=info(0.0))
+    assert int(done.iteration) == TOY_CFG.iterations
+    drop_field()
+    with pytest.raises(RunDirError, match=r"differs in \['run'\]"):
+        run_training(dataclasses.replace(TOY_CFG, iterations=8), toy_rollout, M0, MASK, str(tmp_path), resume=True,
+                     run_info=info(0.25))
+
+
 # --- command line ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("args, code, text", [
@@ -556,6 +578,8 @@ def test_a_run_saved_before_a_new_ars_field_resumes(tmp_path):
     (["--task", "command", "--randomization", "torque_speed=maybe"], 2, "expected true or false"),
     (["--task", "command", "--no-randomize", "--randomization", "push_probability=1"], 2, "--no-randomize turns off"),
     (["--task", "command", "--algo", "ppo", "--anchor-decay", "0.1"], 2, "--anchor-decay: ARS options"),
+    (["--task", "command", "--in-place-share", "1.5"], 2, "must be a share in [0, 1]"),
+    (["--task", "command", "--algo", "ppo", "--in-place-share", "0.25"], 2, "--in-place-share: ARS options"),
 ])
 def test_cli_arguments(args, code, text):
     done = subprocess.run([sys.executable, "-m", "mjx_digit.train", *args], cwd=REPO,

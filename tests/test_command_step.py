@@ -4,6 +4,7 @@ first one from rest included, so a training can show the step from standing to 0
 import dataclasses
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -53,3 +54,53 @@ def test_train_refuses_the_step_for_a_terrain_task(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         train.main(["--task", "command", "--command-step", "0", "--run-dir", str(tmp_path / "run")])
     assert e.value.code == 2 and "must be > 0" in capsys.readouterr().err
+
+
+# --- train --in-place-share (env.make_task's in_place_share) ------------------------------------------
+
+
+def test_the_in_place_share_is_recorded_and_checked():
+    _, _, _, info = envlib.make_task("command", "smoke", in_place_share=0.25)
+    assert info["config"]["env"].command_in_place_share == 0.25
+    _, _, _, info = envlib.make_task("command", "smoke")
+    assert info["config"]["env"].command_in_place_share == 0.0
+    with pytest.raises(ValueError, match="the slope task has no commands"):
+        envlib.make_task("slope", "smoke", in_place_share=0.25)
+    with pytest.raises(ValueError, match=r"must be a share in \[0, 1\]"):
+        envlib.make_task("command", "smoke", in_place_share=-0.1)
+
+
+def test_train_refuses_the_share_for_a_terrain_task(tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        train.main(["--task", "slope", "--preset", "smoke", "--in-place-share", "0.25", "--run-dir", str(tmp_path / "run"),
+                    "--compile-cache", ""])
+    assert e.value.code == 2 and "the slope task has no commands" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.timeout(900)
+def test_an_in_place_episode_starts_at_zero_and_keeps_it_past_a_command_period():
+    """reset(in_place=True) zeroes the drawn command, and step keeps it where the schedule would change it
+    (one step across the period's end, t set there, instead of 375 steps of physics)."""
+    env = envlib.Env("command", env=EnvConfig(episode_seconds=0.05))
+    from mjx_digit import policy, terrain
+    from mjx_digit.model import put_mjx
+
+    mx = put_mjx(env.mj_model())
+    M = jnp.asarray(policy.hand_tuned("command", env.ctrl))
+    offset = jnp.asarray(policy.action_offset("command", env.ctrl, env.env.terrain_speed))
+    mean, std = jnp.zeros(policy.OBS_DIM), jnp.ones(policy.OBS_DIM)
+    keys = jax.random.split(jax.random.PRNGKey(5), 2)
+    in_place = jnp.array([True, False])
+    s0 = jax.jit(jax.vmap(lambda k, t, ip: envlib.reset(env, mx, k, t, in_place=ip)))(
+        keys, terrain.sample(keys[0], "command", 2), in_place)
+    np.testing.assert_array_equal(np.asarray(s0.in_place), [True, False])
+    np.testing.assert_array_equal(np.asarray(s0.command[0]), 0.0)
+    assert float(s0.command[1, 0]) > 0.0  # the other member's draw from rest, above 0 m/s
+    period = int(round(env.env.command_period / env.ctrl.control_dt))
+    s = s0._replace(t=jnp.full((2,), period - 1, jnp.int32))
+    step = jax.jit(jax.vmap(lambda s: envlib.step(env, mx, s, envlib.act(env, s, M, s.obs, mean, std, offset))))
+    s1 = step(s)
+    np.testing.assert_array_equal(np.asarray(s1.command[0]), 0.0)
+    np.testing.assert_array_equal(np.asarray(s1.in_place), [True, False])
+    assert not np.allclose(np.asarray(s1.command[1]), np.asarray(s0.command[1]))  # the schedule moved member 1

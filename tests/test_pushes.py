@@ -38,7 +38,31 @@ def test_recovery_tiny(tmp_path):
 
     md = pushes.report(tmp_path)
     assert "| 150 |" in md and "![push recovery](push_recovery-quick/push_recovery.png)" in md
-    assert md.count("No results yet") == 2  # portrait and stair actions not run here
+    assert md.count("No results yet") == 3  # phase, portrait and stair actions not run here
+
+
+def test_phase_tiny_a_hard_push_fails_at_every_time_and_none_recovers(tmp_path):
+    """pi_command in place, pushed left at two times: 400 N throws it over at both, 0 N at neither; the
+    share over the stride is the mean of the times, the worst time named."""
+    common = ("phase", "--policies", "command", "--directions", "90", "--push-times", "1.0,1.2", "--episodes", "1",
+              "--seconds", "3")
+    hard, none = tmp_path / "push_phase-quick", tmp_path / "zero"
+    p = _run(*common, "--magnitudes", "400", "--out", str(hard))
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((hard / "results.json").read_text())
+    cell = doc["results"]["command"]["mujoco"]
+    assert doc["push_times_s"] == [1.0, 1.2] and cell["success_rate"] == [[0.0, 0.0]]
+    assert cell["over_stride"] == [0.0] and cell["worst_time_s"] == [1.0]
+    assert (hard / "results.csv").read_text().count("\n") == 3  # header + 2 cells
+    assert (hard / "push_phase.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    p = _run(*common, "--magnitudes", "0", "--out", str(none))
+    assert p.returncode == 0, p.stderr
+    assert json.loads((none / "results.json").read_text())["results"]["command"]["mujoco"]["over_stride"] == [1.0]
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import pushes
+
+    md = pushes.report(tmp_path)
+    assert "| command | 0.00 (worst 0.00 at 1 s) |" in md and "push_phase-quick/push_phase.png" in md
 
 
 def test_portrait_tiny(tmp_path):
@@ -87,6 +111,10 @@ def test_big_lateral_push_knocks_over_and_force_is_logged_in_window():
     (["portrait", "--push", "80,0.1"], "push spec"),
     (["portrait", "--push=-5,0.1,90,3"], "force"),
     (["jump"], "unknown subcommand"),
+    (["phase", "--push-times", "3,11"], "must lie before --seconds 10"),
+    (["phase", "--magnitudes", "100,120"], "one force"),
+    (["phase", "--policies", "command,command"], "named twice"),
+    (["phase", "--policies", "nope.npz"], "no such file"),
 ])
 def test_bad_input_exit_2_nothing_written(tmp_path, args, message):
     out = tmp_path / "out"

@@ -80,7 +80,30 @@ def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
 
     # without the measured rows they are "not measured", never met
     unmeasured = [r for r in mod.rows(tmp_path, None) if "torso" in r["target"] or "pushes" in r["target"]]
-    assert len(unmeasured) == 6 and all(r["met"] is None for r in unmeasured)
+    assert len(unmeasured) == 9 and all(r["met"] is None for r in unmeasured)  # 3 x bands, pushes, phase pushes
+
+
+def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experiment_script):
+    """pushes.py phase's folder: met when every direction's share over the push times is >= 80 %, whatever the
+    worst single time; a folder measured with another policy file than the committed one is not measured."""
+    mod = experiment_script("targets")
+    times = [3.0, 3.1, 3.2, 3.3, 3.4]
+    grid = {"slope": [[1] * 5, [1, 1, 1, 1, 0], [1] * 5],  # left 0.80 over the stride: met
+            "stair": [[1] * 5, [1] * 5, [0, 1, 1, 0.5, 1]],  # right 0.70: not met
+            "command": [[1] * 5] * 3}
+    results = {t: {"policy": mod.common.POLICY[t] if t != "command" else "other.npz",
+                   "mujoco": {"success_rate": g, "over_stride": [sum(r) / 5 for r in g],
+                              "worst": [min(r) for r in g], "worst_time_s": [times[r.index(min(r))] for r in g]}}
+               for t, g in grid.items()}
+    (tmp_path / "push_phase").mkdir()
+    (tmp_path / "push_phase" / "results.json").write_text(json.dumps(
+        {"directions_deg": [0.0, 90.0, 270.0], "push_times_s": times, "results": results}))
+    rows = {r["policy"]: r for r in mod.rows(tmp_path, None) if "every phase of a stride" in r["target"]}
+    assert rows["pi_slope"]["met"] is True and rows["pi_slope"]["source"] == "push_phase/"
+    assert rows["pi_slope"]["measured"] == "front 1.00 (worst 1.00 at 3 s), left 0.80 (worst 0.00 at 3.4 s), right 1.00 (worst 1.00 at 3 s)"
+    assert "(3-3.4 s, 5 times)" in rows["pi_slope"]["target"]
+    assert rows["pi_stair"]["met"] is False and "right 0.70 (worst 0.00 at 3 s)" in rows["pi_stair"]["measured"]
+    assert rows["pi_command"]["met"] is None and rows["pi_command"]["measured"] == "not measured"
 
 
 def test_quick_run_measures_the_two_rows_and_table_only_keeps_them(tmp_path):
