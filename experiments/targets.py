@@ -171,7 +171,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
 
     phase, phf = common.load_results(root, "push_phase")
     for task in TASKS:  # the push at every phase of a stride (pushes.py phase): the row above samples one phase
-        target = "recovers from 120 N, 0.1 s pushes, side and front, in place, at every phase of a stride (>= 80 % each over the stride)"
+        target = "recovers from 120 N, 0.1 s pushes, side and front, in place, at every phase of a stride"
         res = (phase or {}).get("results", {}).get(task, {})
         cell = res.get(NATIVE)
         if cell is None or pathlib.Path(res.get("policy", "")).resolve() != pathlib.Path(common.POLICY[task]).resolve():
@@ -182,7 +182,8 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
                  for d, v, w, t in zip(phase["directions_deg"], cell["over_stride"], cell["worst"], cell["worst_time_s"])]
         times = phase["push_times_s"]
-        out.append({"policy": f"pi_{task}", "target": target + f" ({times[0]:g}-{times[-1]:g} s, {len(times)} times)",
+        out.append({"policy": f"pi_{task}", "target": target + f" ({times[0]:g}-{times[-1]:g} s, {len(times)} times; "
+                                                             ">= 80 % each over the stride)",
                     "measured": ", ".join(parts), "met": min(cell["over_stride"]) >= WALK_SHARE, "source": f"{phf}/"})
 
     for task in TASKS:  # the sim-to-sim gate (python -m mjx_digit.gate ... --out gate/TASK.json)

@@ -39,3 +39,16 @@ def test_long_defaults_to_twelve_seconds(tmp_path):
     lines = _train_lines(tmp_path, "stair+long")
     args = lines["stair_long"]
     assert args[args.index("--episode-seconds") + 1] == "12"
+
+
+def test_pushy_inplace_and_the_push_window(tmp_path):
+    lines = _train_lines(tmp_path, "command+init+pushy+inplace", "command+pushy", IN_PLACE="0.3", PUSH_WINDOW="1,5.5")
+    assert set(lines) == {"command_init_pushy_inplace", "command_pushy"}
+    both, pushy = lines["command_init_pushy_inplace"], lines["command_pushy"]
+    assert both[both.index("--in-place-share") + 1] == "0.3"
+    assert "--in-place-share" not in pushy
+    for args in (both, pushy):
+        overrides = [args[i + 1] for i, a in enumerate(args) if a == "--randomization"]
+        assert overrides == ["push_probability=1.0", "push_force=50,150", "push_window=1,5.5"]
+    plain = _train_lines(tmp_path / "b", "command+pushy")["command_pushy"]
+    assert [plain[i + 1] for i, a in enumerate(plain) if a == "--randomization"] == ["push_probability=1.0", "push_force=50,150"]

@@ -101,7 +101,7 @@ def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experimen
     rows = {r["policy"]: r for r in mod.rows(tmp_path, None) if "every phase of a stride" in r["target"]}
     assert rows["pi_slope"]["met"] is True and rows["pi_slope"]["source"] == "push_phase/"
     assert rows["pi_slope"]["measured"] == "front 1.00 (worst 1.00 at 3 s), left 0.80 (worst 0.00 at 3.4 s), right 1.00 (worst 1.00 at 3 s)"
-    assert "(3-3.4 s, 5 times)" in rows["pi_slope"]["target"]
+    assert "(3-3.4 s, 5 times; >= 80 % each over the stride)" in rows["pi_slope"]["target"]
     assert rows["pi_stair"]["met"] is False and "right 0.70 (worst 0.00 at 3 s)" in rows["pi_stair"]["measured"]
     assert rows["pi_command"]["met"] is None and rows["pi_command"]["measured"] == "not measured"
 
