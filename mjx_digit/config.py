@@ -139,6 +139,11 @@ class ControlConfig:
     step_frequency: float = 2.0  # Hz, phase tau advances by step_frequency * control_dt
     touchdown_min_phase: float = 0.5  # a premature touchdown resets tau only after this phase
     swing_height: float = 0.08  # m, h of the semi-ellipse
+    # Phase at which the swing foot's horizontal travel ends (trajectory.swing_parts): 1.0 is the paper's
+    # semi-ellipse (horizontal and vertical blends over the whole swing); below 1 the foot reaches its landing
+    # x and y by this phase and comes down vertically after it, so a riser met on the way down is stepped
+    # onto at the full step length, not short of it.
+    swing_lead: float = 1.0
     # m, (x, y, z) of the ellipse centre with zero shifts. y: with zero lateral shifts a foot lands at
     # y = +-0.131 m (0.091 + 0.040), Digit's stance width (digit_facts.md section 12; 0.029, our first value,
     # put it at +-0.120: with that the model lost a standing sideways push a public Digit model survives,

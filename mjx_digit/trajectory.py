@@ -65,7 +65,8 @@ def swing_parts(tau, start, land, cfg: ControlConfig, xp):
     (the operations of the (3,) array expression, per component)."""
     tau = scalar(tau)
     b = 0.5 * (1.0 - xp.cos(math.pi * tau))
+    lead = b if cfg.swing_lead >= 1.0 else 0.5 * (1.0 - xp.cos(math.pi * xp.minimum(tau / cfg.swing_lead, 1.0)))
     lift = cfg.swing_height * xp.sin(math.pi * tau)
     s, e = components(start), components(land)
-    return (s[0] + (e[0] - s[0]) * b + 0.0 * lift, s[1] + (e[1] - s[1]) * b + 0.0 * lift,
+    return (s[0] + (e[0] - s[0]) * lead + 0.0 * lift, s[1] + (e[1] - s[1]) * lead + 0.0 * lift,
             s[2] + (e[2] - s[2]) * b + lift)

@@ -122,6 +122,26 @@ def test_landing_on_the_support_plane_puts_the_landing_point_on_the_plane():
     assert z == pytest.approx(-0.9 - 0.30 * np.tan(cfg.plane_max_pitch))
 
 
+def test_the_swing_lead_ends_the_horizontal_travel_early_and_leaves_the_height_as_it_was():
+    from mjx_digit import trajectory
+
+    paper = evaluation.control_config("command")
+    assert paper.swing_lead == 1.0
+    lead = dataclasses.replace(paper, swing_lead=0.75)
+    start, land = np.array([-0.15, 0.05, -0.9]), np.array([0.15, 0.03, -0.88])
+    for tau in np.linspace(0.0, 1.0, 21):
+        b = 0.5 * (1 - np.cos(np.pi * tau))  # the paper's semi-ellipse
+        old = start + (land - start) * b + np.array([0.0, 0.0, paper.swing_height * np.sin(np.pi * tau)])
+        np.testing.assert_allclose(trajectory.swing_point(tau, start, land, paper, np), old, atol=1e-12)
+        new = trajectory.swing_point(tau, start, land, lead, np)
+        assert new[2] == pytest.approx(old[2], abs=1e-12)  # the height is the semi-ellipse's at every phase
+        if tau >= 0.75:  # over the landing point from the lead phase on: the foot comes straight down
+            np.testing.assert_allclose(new[:2], land[:2], atol=1e-12)
+        elif 0.0 < tau:
+            assert new[0] > old[0]  # ahead of the semi-ellipse on the way
+    assert new[2] == pytest.approx(land[2])
+
+
 def test_slope_policy_walks_up_20_deg_with_the_landing_on_the_support_plane():
     """Without it the committed pi_slope fell on +20 deg within 5 s in 8 of 8 episodes (the swing foot
     struck the incline early, the steps grew ever shorter and faster); with it 8 of 8 walked 20 s."""
