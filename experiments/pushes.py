@@ -292,26 +292,33 @@ def phase(args, argv) -> dict:
 
 def _phase_figure(doc, path):
     dirs, backs = doc["directions_deg"], doc["backends"]
-    fig, axes = common.figure(len(backs), len(dirs), figsize=(3.6 * len(dirs) + 0.6, 3.2 * len(backs)), squeeze=False,
+    fig, axes = common.figure(len(backs), len(dirs), figsize=(3.6 * len(dirs) + 0.6, 3.4 * len(backs) + 0.5), squeeze=False,
                               sharey=True)
     styles = ({"ls": "--", "marker": "s", "ms": 8}, {"ls": ":", "marker": "o"}, {"ls": "-", "marker": "^"},
               {"ls": "-.", "marker": "v"})
+    names = {0.0: "front", 90.0: "left", 270.0: "right", 180.0: "back"}
     for i, b in enumerate(backs):
         for j, d in enumerate(dirs):
             ax = axes[i][j]
+            shares = []
             for k, (label, res) in enumerate(doc["results"].items()):
-                ax.plot(doc["push_times_s"], np.asarray(res[b]["success_rate"], float)[j],
-                        label=f"{label} ({res[b]['over_stride'][j]:.2f})", **styles[k % len(styles)])
+                ax.plot(doc["push_times_s"], np.asarray(res[b]["success_rate"], float)[j], label=label,
+                        **styles[k % len(styles)])
+                shares.append(f"{label} {res[b]['over_stride'][j]:.2f}")
             ax.axhline(0.8, color="grey", lw=0.8, ls="--")
             ax.set_ylim(-0.05, 1.05)
-            ax.set_title(f"{_fmt(d)} deg ({ {0.0: 'front', 90.0: 'left', 270.0: 'right', 180.0: 'back'}.get(d % 360, '') }), {b}",
-                         fontsize=9)
+            ax.set_title(f"{_fmt(d)} deg {names.get(d % 360, '')}, {b}\nover the stride: {', '.join(shares)}", fontsize=8)
             ax.set_xlabel("push at (s)")
-            ax.legend(loc="lower left", fontsize=7, title="over the stride", title_fontsize=7)
         axes[i][0].set_ylabel(f"recovered ({doc['episodes']} x {doc['seconds']:g} s)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(f"{doc['magnitude_n']:g} N, {doc['push_seconds']:g} s pushes while walking in place, against the push's time",
                  fontsize=9)
-    common.save_figure(fig, path)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    common.write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 # ------------------------------------------------------------------------------------------- portrait
