@@ -45,12 +45,16 @@ def test_make_task_refuses_a_step_it_cannot_use(task, step, words):
         envlib.make_task(task, "smoke", command_step=step)
 
 
-def test_train_refuses_the_step_for_a_terrain_task(tmp_path, capsys):
+@pytest.mark.parametrize("task, flag, value, words", [("stair", "--command-step", "0.5", "the stair task has none"),
+                                                        ("slope", "--in-place-share", "0.25", "the slope task has no commands")])
+def test_train_refuses_a_command_option_for_a_terrain_task(tmp_path, capsys, task, flag, value, words):
     with pytest.raises(SystemExit) as e:
-        train.main(["--task", "stair", "--preset", "smoke", "--command-step", "0.5", "--run-dir", str(tmp_path / "run"),
-                    "--compile-cache", ""])
-    assert e.value.code == 2 and "the stair task has none" in capsys.readouterr().err
+        train.main(["--task", task, "--preset", "smoke", flag, value, "--run-dir", str(tmp_path / "run"), "--compile-cache", ""])
+    assert e.value.code == 2 and words in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_train_refuses_a_zero_step(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         train.main(["--task", "command", "--command-step", "0", "--run-dir", str(tmp_path / "run")])
     assert e.value.code == 2 and "must be > 0" in capsys.readouterr().err
@@ -68,14 +72,6 @@ def test_the_in_place_share_is_recorded_and_checked():
         envlib.make_task("slope", "smoke", in_place_share=0.25)
     with pytest.raises(ValueError, match=r"must be a share in \[0, 1\]"):
         envlib.make_task("command", "smoke", in_place_share=-0.1)
-
-
-def test_train_refuses_the_share_for_a_terrain_task(tmp_path, capsys):
-    with pytest.raises(SystemExit) as e:
-        train.main(["--task", "slope", "--preset", "smoke", "--in-place-share", "0.25", "--run-dir", str(tmp_path / "run"),
-                    "--compile-cache", ""])
-    assert e.value.code == 2 and "the slope task has no commands" in capsys.readouterr().err
-    assert not (tmp_path / "run").exists()
 
 
 @pytest.mark.timeout(900)
