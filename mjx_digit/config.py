@@ -219,6 +219,10 @@ class ControlConfig:
     landing_on_plane: bool = False
     plane_max_pitch: float = 0.6  # rad (34 deg), the support-plane pitch the landing height follows at most
 
+    def __post_init__(self) -> None:
+        if not 0.0 < self.swing_lead <= 1.0:
+            raise ValueError(f"ControlConfig.swing_lead must be a phase in (0, 1], got {self.swing_lead!r}")
+
 
 # Per-task departures from ControlConfig. Stair policies (Section III-D): "we explicitly choose a higher
 # foot clearance". Measured natively, hand-tuned pi_stair, 7.5 s, 3 episodes per stair of the training set

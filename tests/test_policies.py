@@ -140,6 +140,8 @@ def test_the_swing_lead_ends_the_horizontal_travel_early_and_leaves_the_height_a
         elif 0.0 < tau:
             assert new[0] > old[0]  # ahead of the semi-ellipse on the way
     assert new[2] == pytest.approx(land[2])
+    with pytest.raises(ValueError, match="swing_lead must be a phase in"):
+        dataclasses.replace(paper, swing_lead=0.0)
 
 
 def test_slope_policy_walks_up_20_deg_with_the_landing_on_the_support_plane():
