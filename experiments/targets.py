@@ -179,12 +179,14 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
                         "source": "push_phase/ (run pushes.py phase)"})
             continue
         names = {0.0: "front", 90.0: "left", 270.0: "right"}
+        missing = [n for d, n in names.items() if d not in {x % 360 for x in phase["directions_deg"]}]
         parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
                  for d, v, w, t in zip(phase["directions_deg"], cell["over_stride"], cell["worst"], cell["worst_time_s"])]
         times = phase["push_times_s"]
         out.append({"policy": f"pi_{task}", "target": target + f" ({times[0]:g}-{times[-1]:g} s, {len(times)} times; "
                                                              ">= 80 % each over the stride)",
-                    "measured": ", ".join(parts), "met": min(cell["over_stride"]) >= WALK_SHARE, "source": f"{phf}/"})
+                    "measured": ", ".join(parts) + (f"; {', '.join(missing)} not measured" if missing else ""),
+                    "met": None if missing else min(cell["over_stride"]) >= WALK_SHARE, "source": f"{phf}/"})
 
     for task in TASKS:  # the sim-to-sim gate (python -m mjx_digit.gate ... --out gate/TASK.json)
         path = root / "gate" / f"{task}.json"

@@ -104,6 +104,14 @@ def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experimen
     assert "(3-3.4 s, 5 times; >= 80 % each over the stride)" in rows["pi_slope"]["target"]
     assert rows["pi_stair"]["met"] is False and "right 0.70 (worst 0.00 at 3 s)" in rows["pi_stair"]["measured"]
     assert rows["pi_command"]["met"] is None and rows["pi_command"]["measured"] == "not measured"
+    # a folder without the front push (the "side and front") gives no verdict
+    doc = json.loads((tmp_path / "push_phase" / "results.json").read_text())
+    doc["directions_deg"] = [90.0, 270.0]
+    for t in doc["results"].values():
+        t["mujoco"] = {k: v[1:] for k, v in t["mujoco"].items()}
+    (tmp_path / "push_phase" / "results.json").write_text(json.dumps(doc))
+    rows = {r["policy"]: r for r in mod.rows(tmp_path, None) if "every phase of a stride" in r["target"]}
+    assert rows["pi_slope"]["met"] is None and rows["pi_slope"]["measured"].endswith("; front not measured")
 
 
 def test_quick_run_measures_the_two_rows_and_table_only_keeps_them(tmp_path):
