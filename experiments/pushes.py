@@ -315,10 +315,9 @@ def _phase_figure(doc, path):
     fig.suptitle(f"{doc['magnitude_n']:g} N, {doc['push_seconds']:g} s pushes while walking in place, against the push's time",
                  fontsize=9)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    common.write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
+    _atomic_png(fig, path, plt)
 
 
 # ------------------------------------------------------------------------------------------- portrait

@@ -178,7 +178,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
             out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
                         "source": "push_phase/ (run pushes.py phase)"})
             continue
-        names = {0.0: "front", 90.0: "left", 270.0: "right"}
+        names = {d: n for n, d in PUSH_DIRECTIONS.items()}
         missing = [n for d, n in names.items() if d not in {x % 360 for x in phase["directions_deg"]}]
         parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
                  for d, v, w, t in zip(phase["directions_deg"], cell["over_stride"], cell["worst"], cell["worst_time_s"])]

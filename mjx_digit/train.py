@@ -62,16 +62,13 @@ def _check_same_run(saved: dict[str, Any], current: dict[str, Any], path: str) -
     """A resumed run must use the configuration it was started with (``iterations`` may grow; the ``--init``
     policy is the same file by its sha256 wherever it now lies: a run carried to another machine resumes)."""
     saved, current = json.loads(json.dumps(saved)), json.loads(json.dumps(current))
-    defaults = json.loads(json.dumps(dataclasses.asdict(ARSConfig()), default=_json_value))
-    for name, value in defaults.items():  # a field added since the run was saved, at its default
-        if isinstance(saved.get("ars"), dict) and name not in saved["ars"]:
-            saved["ars"][name] = value
+    # a field added to ARSConfig or EnvConfig since the run was saved counts as saved at its default
     saved_env = saved.get("run", {}).get("env", {})
-    saved_env = saved_env.get("env") if isinstance(saved_env, dict) else None
-    if isinstance(saved_env, dict):  # the same for the environment's fields (config.EnvConfig)
-        env_defaults = json.loads(json.dumps(dataclasses.asdict(EnvConfig()), default=_json_value))
-        for name, value in env_defaults.items():
-            saved_env.setdefault(name, value)
+    for section, cls in ((saved.get("ars"), ARSConfig),
+                         (saved_env.get("env") if isinstance(saved_env, dict) else None, EnvConfig)):
+        if isinstance(section, dict):
+            for name, value in json.loads(json.dumps(dataclasses.asdict(cls()), default=_json_value)).items():
+                section.setdefault(name, value)
     for record in (saved, current):
         record["ars"].pop("iterations", None)
         init = record.get("run", {}).get("init")
