@@ -174,7 +174,9 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         target = "recovers from 120 N, 0.1 s pushes, side and front, in place, at every phase of a stride"
         res = (phase or {}).get("results", {}).get(task, {})
         cell = res.get(NATIVE)
-        if cell is None or pathlib.Path(res.get("policy", "")).resolve() != pathlib.Path(common.POLICY[task]).resolve():
+        same_push = (phase or {}).get("magnitude_n") == PUSH_N and (phase or {}).get("push_seconds") == PUSH_S
+        if (cell is None or not same_push
+                or pathlib.Path(res.get("policy", "")).resolve() != pathlib.Path(common.POLICY[task]).resolve()):
             out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
                         "source": "push_phase/ (run pushes.py phase)"})
             continue

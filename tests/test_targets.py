@@ -97,15 +97,19 @@ def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experimen
                for t, g in grid.items()}
     (tmp_path / "push_phase").mkdir()
     (tmp_path / "push_phase" / "results.json").write_text(json.dumps(
-        {"directions_deg": [0.0, 90.0, 270.0], "push_times_s": times, "results": results}))
+        {"magnitude_n": 120.0, "push_seconds": 0.1, "directions_deg": [0.0, 90.0, 270.0], "push_times_s": times,
+         "results": results}))
     rows = {r["policy"]: r for r in mod.rows(tmp_path, None) if "every phase of a stride" in r["target"]}
     assert rows["pi_slope"]["met"] is True and rows["pi_slope"]["source"] == "push_phase/"
     assert rows["pi_slope"]["measured"] == "front 1.00 (worst 1.00 at 3 s), left 0.80 (worst 0.00 at 3.4 s), right 1.00 (worst 1.00 at 3 s)"
     assert "(3-3.4 s, 5 times; >= 80 % each over the stride)" in rows["pi_slope"]["target"]
     assert rows["pi_stair"]["met"] is False and "right 0.70 (worst 0.00 at 3 s)" in rows["pi_stair"]["measured"]
     assert rows["pi_command"]["met"] is None and rows["pi_command"]["measured"] == "not measured"
-    # a folder without the front push (the "side and front") gives no verdict
+    # a folder measured with another push than the row's 120 N, 0.1 s is not measured
     doc = json.loads((tmp_path / "push_phase" / "results.json").read_text())
+    (tmp_path / "push_phase" / "results.json").write_text(json.dumps(dict(doc, magnitude_n=100.0)))
+    assert all(r["measured"] == "not measured" for r in mod.rows(tmp_path, None) if "every phase of a stride" in r["target"])
+    # a folder without the front push (the "side and front") gives no verdict
     doc["directions_deg"] = [90.0, 270.0]
     for t in doc["results"].values():
         t["mujoco"] = {k: v[1:] for k, v in t["mujoco"].items()}
