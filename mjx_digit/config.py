@@ -204,9 +204,8 @@ class ControlConfig:
     step_feedforward_speed: float | None = None
     # Lateral feed-forward (policy.act): where set (the command task), y' gets this times the mirrored v_y^d
     # (left-equivalent: the swing foot lands further towards the commanded side on either leg), in s (m of
-    # y' per m/s). 0.25 = 1 / (2 f) at 2 Hz: the foot lands half a step's sideways travel ahead, chosen from that
-    # rule, not fitted; kept at 0.25 when the command task went to 2.5 Hz (session 33), the value its policy was
-    # trained with. Without it pi_command's only lateral drive is its e_vy feedback, which overshoots at
+    # y' per m/s). 0.25 = 1 / (2 f): the foot lands half a step's sideways travel ahead, chosen from that
+    # rule, not fitted. Without it pi_command's only lateral drive is its e_vy feedback, which overshoots at
     # small commands and runs away from 0.2 m/s (issue 15's gain scan: 0.1 m/s -> 0.214, 0.2 m/s -> 1.35,
     # 0/8 walk); with it, 0.1 -> 0.122 and 0.2 -> 0.23 (native, 8 x 20 s, v_x^d = 0, the committed matrix).
     # Zero at v_y^d = 0. None: off (terrain tasks; their small lateral commands are steering corrections).
@@ -243,17 +242,13 @@ class ControlConfig:
 # the slope, and it leans further the longer the stance lasts. Shorter, earlier steps keep it more upright.
 # Native, 16 x 20 s a point: +25 deg 0/32 -> 31/32, limits +22.0 / -25.3 -> +27.7 / -28.6 deg, every single
 # dynamics shift 16/16, bands, pushes and the gate unchanged, at 8-12 % more cost of transport and slower
-# tracking (BENCHMARKS.md "Slope step frequency"). The stairs already step at 2.5 Hz.
-# The command task 2.0 -> 2.5 Hz (issue 15, session 33), retrained there: at 2.0 Hz the committed pi_command
-# lost in-place side pushes that land just before a touchdown (120 N, 0.1 s at ten times over a stride: left
-# 0.71, right 0.84); its matrix merely carried over to 2.5 Hz recovered them all but walked 13-27 % under the
-# commanded speed (session 18, tried and reverted). Trained at 2.5 Hz from that carried-over start (in-place
-# rollouts and pushes in training; experiments/results/retrain_s33/): left and right 1.00, and it tracks
-# nearly as the 2.0 Hz policy did (0.26 / 0.37 m/s at 0.3 / 0.45, was 0.27 / 0.39; BENCHMARKS.md
-# "pi_command retrained at 2.5 Hz").
+# tracking (BENCHMARKS.md "Slope step frequency"). The stairs already step at 2.5 Hz. The command task stays
+# at 2.0: at 2.5 it tracked commands worse (tried and reverted, same section). Retrained at 2.5 Hz (session 33)
+# it recovered in-place side pushes at every phase and the 0.5 m/s step from standing, but walked backwards and
+# fell when 10 % heavier with 10 % weaker motors (BENCHMARKS.md "pi_command retrained at 2.5 Hz"; not kept).
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
-                "command": {"lateral_feedforward": 0.25, "step_frequency": 2.5},
+                "command": {"lateral_feedforward": 0.25},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 

@@ -69,15 +69,12 @@ def test_native_episode_follows_the_ramp():
 
 def test_the_robot_controllers_rate_limit_walks_a_step_from_standing():
     """A 0.5 m/s command from standing, through the robot controller's limits (deploy.Controller's clip and
-    rate limit, evaluate --robot-limits): every episode walks. Without them the pi_command committed until
-    session 33 (2.0 Hz) ran backwards and fell in 4 of 16 episodes; the 2.5 Hz one walks the step from
-    standing as well (127 of 128, BENCHMARKS.md "pi_command retrained at 2.5 Hz"), and the limits still
-    change the episodes (the command ramps instead of stepping). MJX has no such limits."""
+    rate limit, evaluate --robot-limits): every episode walks (without them 4 of 16 episodes of the
+    committed pi_command run backwards and fall within 3.5 s: BENCHMARKS.md). MJX has no such limits."""
     res = evaluation.run(POLICY, [evaluation.Scenario(speed=0.5)], 8, 12.0, backend="mujoco", workers=2, robot_limits=True)
     assert (res.episodes["success"] == 1).all()
     assert (res.episodes["distance_m"] > 4.0).all(), res.episodes["distance_m"]
     free = evaluation.run(POLICY, [evaluation.Scenario(speed=0.5)], 8, 12.0, backend="mujoco", workers=2)
-    assert (free.episodes["distance_m"] > 4.0).all(), free.episodes["distance_m"]  # the same episodes, a step
-    assert not np.allclose(free.episodes["distance_m"], res.episodes["distance_m"], atol=0.02)  # the limits act
+    assert not (free.episodes["distance_m"] > 4.0).all()  # the same episodes without the limits: one falls (seed 0)
     with pytest.raises(evaluation.EvaluationError, match="robot_limits"):
         evaluation.run(POLICY, [evaluation.Scenario(speed=0.5)], 1, 1.0, backend="mjx", robot_limits=True)

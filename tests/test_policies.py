@@ -45,9 +45,8 @@ def test_committed_terrain_policy_walks_natively(task, terrain, seconds, metres)
 def test_committed_command_policy_tracks_speed():
     """Within 0.1 m/s of 0.15 and 0.45 m/s. A regression, kept visible here and in the issue's note: the
     pi_command trained on main's earlier model tracked both within 0.05 m/s; the one retrained on the
-    robot-closer model (13 randomised iterations, BENCHMARKS "Retrained policies") walked 0.376 m/s at
-    0.45 m/s, where its hand-tuned start walks 0.475 m/s on this model; the one retrained at 2.5 Hz
-    (session 33) walks 0.373 m/s (16 x 20 s)."""
+    robot-closer model (13 randomised iterations, BENCHMARKS "Retrained policies") walks 0.376 m/s at
+    0.45 m/s, where its hand-tuned start walks 0.475 m/s on this model."""
     for speed in (0.15, 0.45):
         s = _run("--policy", str(POLICIES / "command.npz"), "--speed", str(speed), "--seconds", "12",
                  "--episodes", "1", "--backend", "mujoco")
