@@ -170,18 +170,20 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
                     "source": "targets/"})
 
     phase, phf = common.load_results(root, "push_phase")
+    phase = phase or {}
+    # the folder's push and directions are the same for every policy in it
+    same_push = phase.get("magnitude_n") == PUSH_N and phase.get("push_seconds") == PUSH_S
+    names = {d: n for n, d in PUSH_DIRECTIONS.items()}
+    missing = [n for d, n in names.items() if d not in {x % 360 for x in phase.get("directions_deg", [])}]
     for task in TASKS:  # the push at every phase of a stride (pushes.py phase): the row above samples one phase
         target = "recovers from 120 N, 0.1 s pushes, side and front, in place, at every phase of a stride"
-        res = (phase or {}).get("results", {}).get(task, {})
+        res = phase.get("results", {}).get(task, {})
         cell = res.get(NATIVE)
-        same_push = (phase or {}).get("magnitude_n") == PUSH_N and (phase or {}).get("push_seconds") == PUSH_S
         if (cell is None or not same_push
                 or pathlib.Path(res.get("policy", "")).resolve() != pathlib.Path(common.POLICY[task]).resolve()):
             out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
                         "source": "push_phase/ (run pushes.py phase)"})
             continue
-        names = {d: n for n, d in PUSH_DIRECTIONS.items()}
-        missing = [n for d, n in names.items() if d not in {x % 360 for x in phase["directions_deg"]}]
         parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
                  for d, v, w, t in zip(phase["directions_deg"], cell["over_stride"], cell["worst"], cell["worst_time_s"])]
         times = phase["push_times_s"]
