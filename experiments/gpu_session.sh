@@ -89,7 +89,7 @@ case "$stage" in
     # session 12's runs), +wide on our wider terrain set (train --terrain-set wide; evaluated on both sets),
     # +bigstep (command) bounds each change of v_x^d by ${BIG_STEP:-0.5} m/s, the first from rest included
     # (train --command-step; the default 0.2 never shows the step from standing to 0.5 m/s),
-    # +init starts from the committed experiments/policies/TASK.npz (train --init) instead of the hand-tuned
+    # +init starts from the committed experiments/policies/TASK.npz (or INIT=FILE; train --init) instead of the hand-tuned
     # start; +anchor pulls each update back towards the start by ${ANCHOR:-0.03} (train --anchor-decay);
     # +pushy pushes every training episode (${PUSH_P:-1.0}) with ${PUSH_FORCE:-50,150} N (train --randomization;
     # PUSH_WINDOW=LO,HI: when, s), +inplace (command) walks ${IN_PLACE:-0.25} of the rollouts in place all
@@ -119,7 +119,9 @@ case "$stage" in
                                               --randomization "push_force=${PUSH_FORCE:-50,150}" \
                                               $([ -n "${PUSH_WINDOW:-}" ] && echo --randomization "push_window=$PUSH_WINDOW") ;; esac; }
     inplace_of() { case "$1" in *+inplace*) echo --in-place-share "${IN_PLACE:-0.25}" ;; esac; }
-    init_of() { case "$1" in *+init*) echo --init "experiments/policies/$(task_of "$1").npz" ;; esac; }
+    init_of() { case "$1" in *+init*) echo --init "${INIT:-experiments/policies/$(task_of "$1").npz}" ;; esac; }
+    # RANDOMIZATION="FIELD=VALUE ...": more train --randomization overrides, for every run
+    extra_rand() { for item in ${RANDOMIZATION:-}; do echo --randomization "$item"; done; }
     rand_of() { case "$1" in *+rand*) echo --randomize ;; *+fixed*) echo --no-randomize ;;
                 *) [ "${RANDOMIZE:-1}" = 0 ] && echo --no-randomize ;; esac; }
     # A call returns at most 8 files: where the runs' files would pass that they travel as one archive,
@@ -148,7 +150,7 @@ case "$stage" in
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
-        $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
+        $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") $(extra_rand) --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do

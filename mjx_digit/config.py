@@ -323,6 +323,14 @@ class RandomizationConfig:
     com_offset: float = 0.01  # m, every body's centre of mass moved by U(-c, c) along each axis
     friction: tuple = (0.5, 1.2)  # foot-ground sliding friction coefficient U(lo, hi) (the model: 1.0)
     motor_strength: tuple = (0.85, 1.15)  # each leg motor's torque (and limit) times U(lo, hi)
+    # Whole-robot factors on top of the per-body / per-motor ones above (session 34): with only those, the
+    # robot's total mass is a weighted mean of 22 independent draws (std 3.3 %, 99 % of draws within 1.07) and
+    # its legs' mean strength one of 12 (std 2.5 %), so of 4 000 draws none was 10 % heavier and none had
+    # 10 % weaker motors (payload, battery, heat): the robot at that corner was never trained on. Each rollout
+    # draws one factor U(lo, hi) for all its bodies' masses and inertias and one for all its leg motors;
+    # (1.0, 1.0) draws exactly 1 (the draws above are unchanged by these).
+    robot_mass_scale: tuple = (1.0, 1.0)
+    robot_strength: tuple = (1.0, 1.0)
     damping_scale: tuple = (0.8, 1.25)  # every joint's damping times U(lo, hi)
     max_delay_steps: int = 2  # the joint command reaches the motors 0..n simulation steps late (4 ms each)
     # std of Gaussian noise on each of the 12 observations, as a fraction of its typical spread while

@@ -2,7 +2,7 @@
 joint noise (Section IV-B trains on nominal dynamics; the real robot differs from any one model).
 
 `sample(key, n, cfg, n_body, n_dof)` draws a batch of `Dynamics` (config.RandomizationConfig: body masses
-and inertias, centres of mass, foot friction, motor strength, joint damping, a command delay, observation
+and inertias (each body's factor times one for the whole robot), centres of mass, foot friction, motor strength (each motor's times the robot's), joint damping, a command delay, observation
 noise); `apply(mx, dyn)` is the model a member simulates (traceable: inside the vmapped episode, so each
 member gets its own model fields and nothing recompiles); `nominal` is the identity draw (every factor 1,
 every offset 0: the episode computes exactly what it computes without randomisation). The strength,
@@ -49,11 +49,14 @@ def sample(key, n: int, cfg: RandomizationConfig, n_body: int, n_dof: int, obs_s
     """n draws (leading axis n). obs_scale: (12,) typical spread of each observation."""
     k = jax.random.split(key, 7)
     u = lambda kk, shape, lohi: jax.random.uniform(kk, shape, minval=lohi[0], maxval=lohi[1])  # noqa: E731
+    # the whole-robot factors (keys of their own, so every draw below is what it was before they existed)
+    robot_mass = u(jax.random.fold_in(key, 8), (n, 1), cfg.robot_mass_scale)
+    robot_strength = u(jax.random.fold_in(key, 9), (n, 1, 1), cfg.robot_strength)
     return Dynamics(
-        mass_scale=u(k[0], (n, n_body), cfg.mass_scale),
+        mass_scale=u(k[0], (n, n_body), cfg.mass_scale) * robot_mass,
         com_offset=u(k[1], (n, n_body, 3), (-cfg.com_offset, cfg.com_offset)),
         friction=u(k[2], (n,), cfg.friction),
-        strength=u(k[3], (n, 2, 6), cfg.motor_strength),
+        strength=u(k[3], (n, 2, 6), cfg.motor_strength) * robot_strength,
         damping_scale=u(k[4], (n, n_dof), cfg.damping_scale),
         delay_steps=jax.random.randint(k[5], (n,), 0, cfg.max_delay_steps + 1),
         obs_noise=jnp.broadcast_to(cfg.obs_noise * jnp.asarray(obs_scale, jnp.float32), (n, 12)),

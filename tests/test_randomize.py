@@ -47,6 +47,34 @@ def test_draws_stay_in_their_ranges_and_differ_per_member():
     np.testing.assert_allclose(np.asarray(mr.body_ipos[1:]), m.body_ipos[1:] + one.com_offset[1:], atol=1e-6)
 
 
+def test_whole_robot_factors_scale_every_body_and_motor_alike_and_leave_the_default_draws_as_they_were():
+    """robot_mass_scale / robot_strength: one factor per rollout on all its bodies' masses and all its leg motors,
+    on top of the per-body and per-motor draws (which alone keep the total mass within 10 % of nominal); at
+    their default (1, 1) every field is bit for bit the draw without them."""
+    import dataclasses
+
+    m = model.load_mj_model("flat")
+    key = jax.random.PRNGKey(3)
+    base = jax.device_get(randomize.sample(key, 256, CFG, m.nbody, m.nv, E.OBS_SCALE_PRIOR))
+    robot = dataclasses.replace(CFG, robot_mass_scale=(0.85, 1.15), robot_strength=(0.85, 1.15))
+    wide = jax.device_get(randomize.sample(key, 256, robot, m.nbody, m.nv, E.OBS_SCALE_PRIOR))
+    # the same per-body / per-motor draws, times one factor per member
+    f_mass = wide.mass_scale / base.mass_scale
+    f_strength = wide.strength / base.strength
+    np.testing.assert_allclose(f_mass, np.broadcast_to(f_mass[:, :1], f_mass.shape), rtol=1e-5)
+    np.testing.assert_allclose(f_strength, np.broadcast_to(f_strength[:, :1, :1], f_strength.shape), rtol=1e-5)
+    assert f_mass.min() >= 0.85 - 1e-6 and f_mass.max() <= 1.15 + 1e-6 and f_mass[:, 0].std() > 0.06
+    for a, b, name in zip(base, wide, randomize.Dynamics._fields):
+        if name not in ("mass_scale", "strength"):
+            np.testing.assert_array_equal(a, b)
+    # the total mass: never 10 % off nominal from the per-body draws alone, spread by the robot factor
+    total = lambda d: (d.mass_scale * m.body_mass).sum(axis=1) / m.body_mass.sum()  # noqa: E731
+    assert np.abs(total(base) - 1).max() < 0.1 and (total(wide) > 1.1).sum() > 25 and (total(wide) < 0.9).sum() > 25
+    # the default (1, 1): exactly the draws of before these fields existed (per-body times exactly 1)
+    k = jax.random.split(key, 7)
+    np.testing.assert_array_equal(base.mass_scale, jax.random.uniform(k[0], (256, m.nbody), minval=0.85, maxval=1.15))
+
+
 def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
     """In MJX, pi_command on flat ground for 2 s: the episode under the nominal draw (randomize.from_spec(""),
     applied to the model through the dynamics path of env.episode) is the episode without dynamics, to float32
