@@ -61,6 +61,16 @@ FIELDS: dict[str, tuple[tuple[int, ...] | None, str]] = {
 # Fields that export_policy takes from the controller's settings (its `extras` argument).
 EXTRA_FIELDS = tuple(key for key in FIELDS if key not in
                      ("M", "mask", "obs_mean", "obs_std", "task", "model_sha256", "version", "config"))
+ZERO_OR_ONE = "0|1"  # shape entry of OPTIONAL_FIELDS: a 1-D array of length 0 (the constant is off) or 1 (its value)
+# Controller constants added after the format (config.ControlConfig; sessions 15-32): every export since
+# session 34 carries them, a file written before lacks them and still loads (its Policy has None there),
+# and check_controller holds a file to each one it carries. Same format as FIELDS.
+OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
+    "swing_lead": ((), "f"),  # phase at which the swing foot's horizontal travel ends (1.0: the paper's ellipse)
+    "landing_on_plane": ((), "b"),  # the landing height follows the estimated support plane
+    "step_feedforward_speed": (ZERO_OR_ONE, "f"),  # m/s: the step length gets (v_x^d - this) / gait_frequency
+    "lateral_feedforward": (ZERO_OR_ONE, "f"),  # s: y' gets this times the mirrored v_y^d
+}
 _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
@@ -91,6 +101,11 @@ class Policy:
     model_sha256: str
     version: str
     config: str
+    # OPTIONAL_FIELDS: None where the file predates them
+    swing_lead: np.ndarray | None = None
+    landing_on_plane: np.ndarray | None = None
+    step_feedforward_speed: np.ndarray | None = None
+    lateral_feedforward: np.ndarray | None = None
 
     def act(self, obs) -> np.ndarray:
         """Policy output ``M @ ((obs - obs_mean) / obs_std)`` for obs of shape (12,) or (N, 12)."""
@@ -101,7 +116,7 @@ class Policy:
 
 
 def _check_field(key: str, value: np.ndarray) -> None:
-    shape, kind = FIELDS[key]
+    shape, kind = FIELDS[key] if key in FIELDS else OPTIONAL_FIELDS[key]
     if kind == "f" and not np.issubdtype(value.dtype, np.floating):
         raise PolicyFileError(f"field {key!r}: dtype {value.dtype} is not floating point")
     if kind == "b" and value.dtype != np.bool_:
@@ -111,6 +126,9 @@ def _check_field(key: str, value: np.ndarray) -> None:
     if shape is ANY_LENGTH:
         if value.ndim != 1 or value.size == 0:
             raise PolicyFileError(f"field {key!r}: shape {value.shape}, expected a non-empty 1-D array")
+    elif shape == ZERO_OR_ONE:
+        if value.ndim != 1 or value.size > 1:
+            raise PolicyFileError(f"field {key!r}: shape {value.shape}, expected (0,) (off) or (1,) (its value)")
     elif value.shape != shape:
         raise PolicyFileError(f"field {key!r}: shape {value.shape}, expected {shape}")
     if kind == "f" and not np.isfinite(value).all():
@@ -124,6 +142,9 @@ def _validate(arrays: Mapping[str, np.ndarray], expected_model_sha256: str | Non
         raise PolicyFileError(f"missing fields {missing}")
     for key in FIELDS:
         _check_field(key, arrays[key])
+    for key in OPTIONAL_FIELDS:
+        if key in arrays:
+            _check_field(key, arrays[key])
     if (arrays["obs_std"] <= 0).any():
         raise PolicyFileError(f"field 'obs_std': entries must be positive, got {arrays['obs_std'].tolist()}")
     inverted = np.flatnonzero(arrays["action_low"] > arrays["action_high"])
@@ -154,7 +175,7 @@ def check_provenance(arrays: Mapping[str, np.ndarray], expected_model_sha256: st
 
 
 def _as_field(key: str, value: Any) -> np.ndarray:
-    kind = FIELDS[key][1]
+    kind = FIELDS[key][1] if key in FIELDS else OPTIONAL_FIELDS[key][1]
     if kind == "U":
         return np.asarray(str(value))
     array = np.asarray(value)
@@ -194,12 +215,13 @@ def export_policy(path: str, *, M, mask, obs_mean, obs_std, task: str, config_js
     """Validate and write a policy file atomically (temporary file in the same directory, fsync,
     ``os.replace``): a reader never sees a partial file, and a crash leaves the old one in place.
 
-    ``extras`` holds exactly the controller fields :data:`EXTRA_FIELDS` (gait, PD, regulation,
-    action scale/offset). Raises :class:`PolicyFileError` naming the first bad field.
+    ``extras`` holds the controller fields :data:`EXTRA_FIELDS` (gait, PD, regulation, action scale/offset)
+    and any of :data:`OPTIONAL_FIELDS` (controller_fields gives them all). Raises :class:`PolicyFileError`
+    naming the first bad field.
     """
-    unknown = sorted(set(extras) - set(EXTRA_FIELDS))
+    unknown = sorted(set(extras) - set(EXTRA_FIELDS) - set(OPTIONAL_FIELDS))
     if unknown:
-        raise PolicyFileError(f"extras has unknown fields {unknown}; expected {list(EXTRA_FIELDS)}")
+        raise PolicyFileError(f"extras has unknown fields {unknown}; expected {list(EXTRA_FIELDS) + list(OPTIONAL_FIELDS)}")
     given = {"M": M, "mask": mask, "obs_mean": obs_mean, "obs_std": obs_std, "task": task,
              "model_sha256": model_hash, "version": __version__, "config": config_json, **extras}
     arrays = {key: _as_field(key, value) for key, value in given.items()}
@@ -224,7 +246,22 @@ def controller_fields(ctrl, offset) -> dict:
         "pd_kd": np.asarray(c.swing_kd + c.stance_kd, np.float32),
         "ankle_offsets": np.array([c.ankle_roll_offset, c.ankle_pitch_offset], np.float32),
         "torso_gains": np.asarray(c.torso_kp + c.torso_kd, np.float32),
+        "swing_lead": np.float32(c.swing_lead),
+        "landing_on_plane": np.bool_(c.landing_on_plane),
+        "step_feedforward_speed": _zero_or_one(c.step_feedforward_speed),
+        "lateral_feedforward": _zero_or_one(c.lateral_feedforward),
     }
+
+
+def _zero_or_one(value: float | None) -> np.ndarray:
+    return np.zeros(0, np.float32) if value is None else np.array([value], np.float32)
+
+
+def _same(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        return False
+    return bool(np.array_equal(a, b)) if a.dtype == np.bool_ or b.dtype == np.bool_ else bool(np.allclose(a, b))
 
 
 def recontrol(src: str, dst: str, ctrl, reason: str) -> dict:
@@ -243,8 +280,9 @@ def recontrol(src: str, dst: str, ctrl, reason: str) -> dict:
     except PolicyFileError as error:
         raise PolicyFileError(f"{src}: {error}") from None
     fields = controller_fields(ctrl, arrays["action_offset"])
-    changed = {k: [np.asarray(arrays[k]).tolist(), np.asarray(v).tolist()] for k, v in fields.items()
-               if np.shape(arrays[k]) != np.shape(v) or not np.allclose(arrays[k], v)}
+    # a field the source predates (OPTIONAL_FIELDS) is written too, recorded as a change from None
+    changed = {k: [np.asarray(arrays[k]).tolist() if k in arrays else None, np.asarray(v).tolist()]
+               for k, v in fields.items() if k not in arrays or not _same(arrays[k], v)}
     if not changed:
         raise PolicyFileError(f"recontrol: {src} already carries this controller's constants")
     config = json.loads(str(arrays["config"]))
@@ -252,7 +290,7 @@ def recontrol(src: str, dst: str, ctrl, reason: str) -> dict:
         {"changes": changed, "reason": reason, "source_sha256": hashlib.sha256(pathlib.Path(src).read_bytes()).hexdigest()})
     export_policy(dst, M=arrays["M"], mask=arrays["mask"], obs_mean=arrays["obs_mean"], obs_std=arrays["obs_std"],
                   task=str(arrays["task"]), config_json=json.dumps(config), model_hash=str(arrays["model_sha256"]),
-                  extras={**{k: arrays[k] for k in EXTRA_FIELDS}, **fields})
+                  extras=fields)
     return changed
 
 
@@ -260,7 +298,9 @@ def check_controller(path: str, pol: "Policy", ctrl) -> None:
     """Refuses a policy whose controller constants differ from `ctrl`'s (a config.ControlConfig): it
     would not behave as trained. Raises PolicyFileError naming the first field that differs."""
     for key, value in controller_fields(ctrl, pol.action_offset).items():
-        if np.shape(getattr(pol, key)) != np.shape(value) or not np.allclose(getattr(pol, key), value):
+        if getattr(pol, key) is None:  # an OPTIONAL_FIELDS constant the file predates: not checked
+            continue
+        if not _same(getattr(pol, key), value):
             raise PolicyFileError(f"{path}: {key} = {getattr(pol, key)} differs from this controller's {value}")
 
 
@@ -276,4 +316,5 @@ def load_policy(path: str, expected_model_sha256: str | None = None) -> Policy:
     except PolicyFileError as error:
         raise PolicyFileError(f"{path}: {error}") from None
     text = {key: str(arrays[key]) for key, (_, kind) in FIELDS.items() if kind == "U"}
-    return Policy(**{key: arrays[key] for key in FIELDS if key not in text}, **text)
+    return Policy(**{key: arrays[key] for key in FIELDS if key not in text}, **text,
+                  **{key: arrays[key] for key in OPTIONAL_FIELDS if key in arrays})

@@ -67,8 +67,52 @@ def test_loading_needs_no_jax(tmp_path):
 
 
 def test_field_table_covers_policy_and_extras():
-    assert set(FIELDS) == {f.name for f in export.dataclasses.fields(export.Policy)}
+    assert set(FIELDS) | set(export.OPTIONAL_FIELDS) == {f.name for f in export.dataclasses.fields(export.Policy)}
     assert set(EXTRA_FIELDS) == set(EXTRAS)
+    from mjx_digit.config import control_config
+
+    assert set(export.controller_fields(control_config("slope"), np.zeros(5))) == set(EXTRA_FIELDS) | set(export.OPTIONAL_FIELDS)
+
+
+def test_a_file_is_held_to_the_later_controller_constants_it_carries_and_an_older_one_loads(tmp_path):
+    """swing_lead, landing_on_plane and the two feed-forwards (OPTIONAL_FIELDS): an export carries them and
+    check_controller refuses the file under another value of any (a matrix trained with the swing lead at 0.8,
+    run at 1.0, loaded without complaint before); a file written before them loads, its Policy has None
+    there, and it is not checked on them; a malformed one is named."""
+    import dataclasses
+
+    from mjx_digit.config import control_config
+
+    ctrl = control_config("slope")  # landing on the plane, the step feed-forward at 0.2 m/s, no lateral one
+    path = tmp_path / "new.npz"
+    _export(path, extras={**export.controller_fields(ctrl, np.zeros(5)), "action_offset": EXTRAS["action_offset"]})
+    pol = load_policy(str(path))
+    assert float(pol.swing_lead) == ctrl.swing_lead and bool(pol.landing_on_plane) is True
+    assert pol.step_feedforward_speed.tolist() == [pytest.approx(ctrl.step_feedforward_speed)]
+    assert pol.lateral_feedforward.shape == (0,)  # off
+    export.check_controller(str(path), pol, ctrl)
+    for change, field in ((dict(swing_lead=0.8), "swing_lead"), (dict(landing_on_plane=False), "landing_on_plane"),
+                          (dict(step_feedforward_speed=None), "step_feedforward_speed"),
+                          (dict(lateral_feedforward=0.25), "lateral_feedforward")):
+        with pytest.raises(PolicyFileError, match=f"{field} = .* differs from this controller's"):
+            export.check_controller(str(path), pol, dataclasses.replace(ctrl, **change))
+    old = tmp_path / "old.npz"
+    _export(old, extras={**{k: v for k, v in export.controller_fields(ctrl, np.zeros(5)).items()
+                            if k not in export.OPTIONAL_FIELDS}, "action_offset": EXTRAS["action_offset"]})
+    pol_old = load_policy(str(old))
+    assert all(getattr(pol_old, k) is None for k in export.OPTIONAL_FIELDS)
+    export.check_controller(str(old), pol_old, dataclasses.replace(ctrl, swing_lead=0.8))  # predates it: not checked
+    # recontrol writes what the file predates, as a change from None
+    changed = export.recontrol(str(old), str(tmp_path / "re.npz"), ctrl, "a test")
+    assert set(changed) == set(export.OPTIONAL_FIELDS) and all(v[0] is None for v in changed.values())
+    assert float(load_policy(str(tmp_path / "re.npz")).swing_lead) == 1.0
+    arrays = _good_arrays(tmp_path)
+    for bad, message in ((dict(swing_lead=np.float32(np.nan)), "field 'swing_lead': non-finite"),
+                         (dict(lateral_feedforward=np.zeros(2, np.float32)), r"field 'lateral_feedforward': shape \(2,\)"),
+                         (dict(landing_on_plane=np.float32(1.0)), "field 'landing_on_plane': dtype float32 is not bool")):
+        np.savez(tmp_path / "bad.npz", **{**arrays, **bad})
+        with pytest.raises(PolicyFileError, match=message):
+            load_policy(str(tmp_path / "bad.npz"))
 
 
 @pytest.mark.parametrize("change, message", [
