@@ -106,11 +106,14 @@ def figure(*args, **kwargs):
     return plt.subplots(*args, **kwargs)
 
 
-def save_figure(fig, path) -> None:
+def save_figure(fig, path, tight_layout: bool = True) -> None:
+    """Write `fig` as a PNG atomically and close it. tight_layout=False: the figure keeps the layout its maker
+    set (a colorbar over several axes, space kept for a figure legend), cropped to its contents instead."""
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
-    write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    if tight_layout:
+        fig.tight_layout()
+    write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110, **({} if tight_layout else {"bbox_inches": "tight"})))
     plt.close(fig)
 
 

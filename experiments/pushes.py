@@ -215,15 +215,7 @@ def _recovery_figure(doc, path):
     fig.colorbar(im, ax=[a for row in axes for a in row], label="success rate", shrink=0.8)
     fig.suptitle(f"push recovery: {doc['push_seconds']:g} s pushes at t={doc['push_at_s']:g} s, "
                  f"{doc['episodes']} ep x {doc['seconds']:g} s", fontsize=9)
-    import matplotlib.pyplot as plt
-
-    _atomic_png(fig, path, plt)
-
-
-def _atomic_png(fig, path, plt):
-    # colorbar over several axes does not mix with tight_layout; save without it
-    common.write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
-    plt.close(fig)
+    common.save_figure(fig, path, tight_layout=False)  # a colorbar over several axes does not mix with tight_layout
 
 
 # ------------------------------------------------------------------------------------------- phase
@@ -314,10 +306,8 @@ def _phase_figure(doc, path):
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.suptitle(f"{doc['magnitude_n']:g} N, {doc['push_seconds']:g} s pushes while walking in place, against the push's time",
                  fontsize=9)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
-    import matplotlib.pyplot as plt
-
-    _atomic_png(fig, path, plt)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))  # the space for the figure legend, which save_figure's own layout would undo
+    common.save_figure(fig, path, tight_layout=False)
 
 
 # ------------------------------------------------------------------------------------------- portrait
