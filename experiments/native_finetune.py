@@ -136,8 +136,8 @@ def _export(path: pathlib.Path, source: dict, M: np.ndarray, record: dict) -> No
     config["native_finetune"] = record
     export.export_policy(str(path), M=np.asarray(M, np.float32), mask=source["mask"], obs_mean=source["obs_mean"],
                          obs_std=source["obs_std"], task=str(source["task"]), config_json=json.dumps(config),
-                         model_hash=str(source["model_sha256"]), extras={k: source[k] for k in (*export.EXTRA_FIELDS, *export.OPTIONAL_FIELDS)
-                                                                         if k in source})
+                         model_hash=str(source["model_sha256"]),
+                         extras={k: source[k] for k in (*export.EXTRA_FIELDS, *export.OPTIONAL_FIELDS) if k in source})
 
 
 def _check(args) -> dict:

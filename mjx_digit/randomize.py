@@ -2,7 +2,8 @@
 joint noise (Section IV-B trains on nominal dynamics; the real robot differs from any one model).
 
 `sample(key, n, cfg, n_body, n_dof)` draws a batch of `Dynamics` (config.RandomizationConfig: body masses
-and inertias (each body's factor times one for the whole robot), centres of mass, foot friction, motor strength (each motor's times the robot's), joint damping, a command delay, observation
+and inertias (each body's factor times one for the whole robot), centres of mass, foot friction, motor
+strength (each motor's factor times one for all of them), joint damping, a command delay, observation
 noise); `apply(mx, dyn)` is the model a member simulates (traceable: inside the vmapped episode, so each
 member gets its own model fields and nothing recompiles); `nominal` is the identity draw (every factor 1,
 every offset 0: the episode computes exactly what it computes without randomisation). The strength,
