@@ -71,6 +71,7 @@ OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "step_feedforward_speed": (ZERO_OR_ONE, "f"),  # m/s: the step length gets (v_x^d - this) / gait_frequency
     "lateral_feedforward": (ZERO_OR_ONE, "f"),  # s: y' gets this times the mirrored v_y^d
 }
+_FORMAT = {**FIELDS, **OPTIONAL_FIELDS}  # every field a file may hold: (shape, dtype kind)
 _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
@@ -116,7 +117,7 @@ class Policy:
 
 
 def _check_field(key: str, value: np.ndarray) -> None:
-    shape, kind = FIELDS[key] if key in FIELDS else OPTIONAL_FIELDS[key]
+    shape, kind = _FORMAT[key]
     if kind == "f" and not np.issubdtype(value.dtype, np.floating):
         raise PolicyFileError(f"field {key!r}: dtype {value.dtype} is not floating point")
     if kind == "b" and value.dtype != np.bool_:
@@ -175,7 +176,7 @@ def check_provenance(arrays: Mapping[str, np.ndarray], expected_model_sha256: st
 
 
 def _as_field(key: str, value: Any) -> np.ndarray:
-    kind = FIELDS[key][1] if key in FIELDS else OPTIONAL_FIELDS[key][1]
+    kind = _FORMAT[key][1]
     if kind == "U":
         return np.asarray(str(value))
     array = np.asarray(value)

@@ -72,7 +72,8 @@ def test_whole_robot_factors_scale_every_body_and_motor_alike_and_leave_the_defa
     assert np.abs(total(base) - 1).max() < 0.1 and (total(wide) > 1.1).sum() > 25 and (total(wide) < 0.9).sum() > 25
     # the default (1, 1): exactly the draws of before these fields existed (per-body times exactly 1)
     k = jax.random.split(key, 7)
-    np.testing.assert_array_equal(base.mass_scale, jax.random.uniform(k[0], (256, m.nbody), minval=0.85, maxval=1.15))
+    np.testing.assert_array_equal(base.mass_scale, jax.random.uniform(k[0], (256, m.nbody), minval=CFG.mass_scale[0],
+                                                                      maxval=CFG.mass_scale[1]))
 
 
 def test_the_nominal_draw_is_the_unrandomised_episode_and_draws_change_it():
