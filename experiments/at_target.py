@@ -11,7 +11,8 @@ its binomial standard error, so a target at the bar can be called met or not on 
     python experiments/at_target.py --policy command --kind forward --value 0.5 --seeds 0,1,2,3 --workers 2
 
 Output (experiments/results/at_target/, or --out): results.json, one entry per (policy, kind, value),
-merged with the entries already there (re-running one replaces its entry), written atomically.
+merged with the entries already there (re-running one replaces its entry), written atomically. An entry
+names its policy (`policy`: the task name or the path given) and the file's SHA-256 (`sha256`).
 """
 
 from __future__ import annotations
@@ -97,11 +98,13 @@ def main(argv=None) -> int:
         common.fail(f"{path} is not an at_target results file ({error}); move it away or pass another --out")
     from mjx_digit import evaluation, export
 
+    sha256 = common.file_sha256(policy_file)  # of the file the episodes play
     try:
         entry = measure(policy_file, args.kind, args.value, args.seeds, episodes, seconds, args.workers)
     except (evaluation.EvaluationError, export.PolicyFileError) as error:
         common.fail(str(error))
     entry["policy"] = args.policy
+    entry["sha256"] = sha256
     entry["command"] = "python experiments/at_target.py " + " ".join(argv if argv is not None else sys.argv[1:])
     key = (entry["policy"], entry["kind"], entry["value"])
     doc["entries"] = [e for e in doc["entries"] if (e["policy"], e["kind"], e["value"]) != key] + [entry]

@@ -3,13 +3,16 @@ experiment takes, atomic result files and matplotlib figures.
 
 Every experiment writes under `experiments/results/<name>/` (or `--out`): `results.json` (and CSV where a
 table helps) and PNG figures, each written atomically (a temporary file renamed into place), so a run cut
-short leaves the previous complete files, never half a file.
+short leaves the previous complete files, never half a file. Beside each policy it names, results.json
+records the SHA-256 of the policy file it measured (`file_sha256`), so a folder not rerun after a policy
+is replaced is told apart from one that was (targets.py).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import math
 import os
@@ -23,6 +26,21 @@ POLICIES = ROOT / "experiments" / "policies"
 RESULTS = ROOT / "experiments" / "results"
 POLICY = {task: str(POLICIES / f"{task}.npz") for task in ("slope", "stair", "command")}
 EXIT_BAD_INPUT = 2
+
+
+def file_sha256(path) -> str:
+    """SHA-256 (hex) of a file's bytes."""
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+
+
+def policy_sha256s(tasks) -> dict[str, str]:
+    """{task: file_sha256 of its committed policy file POLICY[task]}."""
+    return {t: file_sha256(POLICY[t]) for t in tasks}
+
+
+def policy_file_sha256(policy: str) -> str | None:
+    """file_sha256 of a policy given as a file; None for one given by name (hand-tuned-<task>, stand)."""
+    return file_sha256(policy) if os.path.isfile(policy) else None
 
 
 def parser(name: str, doc: str) -> argparse.ArgumentParser:

@@ -52,6 +52,7 @@ limits are reported side by side (sim-to-sim).
 
 Output (experiments/results/limits/, quick: limits-quick/, or --out): results.json, limits.csv, table.md
 (rows = kinds, columns = policy x backend, and the paper's figures) and limits.png (a bar per limit).
+results.json's entry of each policy names its `file` and that file's `sha256` (None for a hand-tuned one).
 
     python experiments/limits.py                      # full: 6 steps, 16 episodes of 20 s (a GPU job with --backend mjx)
     python experiments/limits.py --quick --workers 2  # CPU variant
@@ -407,7 +408,7 @@ def merge(docs: list[dict]) -> dict:
     elsewhere, or one backend's kinds split over two machines): the union of their cells (a run may cover
     fewer policies, kinds or backends; missing cells stay empty). ValueError if the runs differ in sizes,
     threshold, seed or the bracket of a kind both have, or if two runs measured the same cell (policy, kind,
-    backend)."""
+    backend), or the same policy name from two files (a different or missing "sha256")."""
     same = ("steps", "episodes", "seconds", "threshold", "seed", "quick")
     first = docs[0]
     for d in docs[1:]:
@@ -423,6 +424,11 @@ def merge(docs: list[dict]) -> dict:
             if clash:
                 raise ValueError(f"two runs measured the same limits ({', '.join(clash[:4])}"
                                  f"{', ...' if len(clash) > 4 else ''}): a backend merges only over disjoint kinds")
+            files = sorted(pol for pol, entry in b["policies"].items()
+                           if pol in a["policies"] and entry.get("sha256") != a["policies"][pol].get("sha256"))
+            if files:
+                raise ValueError(f"two runs measured {', '.join(files)} from different policy files (their sha256 "
+                                 f"differ, or one records none): only runs of the same file merge")
     out = json.loads(json.dumps(first))
     for d in docs[1:]:
         out["kinds"] = [k for k in KINDS if k in out["kinds"] or k in d["kinds"]]
@@ -574,7 +580,8 @@ def main(argv=None) -> int:
     t_all = time.perf_counter()
     for pol in policies:
         res["policies"][pol] = {"file": os.path.relpath(files[pol], common.ROOT) if files[pol].endswith(".npz") else files[pol],
-                                "task": None, "wall_s": {}, "limits_by_backend": [], "limits": {k: {} for k in kinds}}
+                                "sha256": common.policy_file_sha256(files[pol]), "task": None, "wall_s": {},
+                                "limits_by_backend": [], "limits": {k: {} for k in kinds}}
     lock = threading.Lock()
 
     def run_pair(pol: str, backend: str) -> None:

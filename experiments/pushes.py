@@ -17,6 +17,9 @@ Subcommands (each writes under experiments/results/<name>[-quick]/, or --out):
 - `stair-actions`: pi_stair's actions over time on stairs 0.4 m deep and 0.04, 0.05, 0.08, -0.04 m high.
   -> stair_actions/: results.json, results.csv, stair_actions.png
 
+Each results.json names the policy it played ("policy"; phase: per label) and, for a policy file, the
+file's SHA-256 beside it ("policy_sha256"; phase: each label's "sha256"; None for a hand-tuned policy).
+
 `report(results_root)` renders the three as markdown for the lead's report.
 """
 
@@ -141,6 +144,7 @@ def recovery(args, argv) -> dict:
         common.fail(f"--push-at {at} must lie in [0, --seconds {seconds:g})")
     dur = _positive(args.push_seconds, "push-seconds")
     policy = _policy(args.policy, "command")
+    sha256 = common.policy_file_sha256(policy)  # of the file the episodes play
     specs = [[f"{m:g},{dur:g},{d:g},{at:g}" for d in dirs] for m in mags]
     for row in specs:
         for s in row:
@@ -173,7 +177,8 @@ def recovery(args, argv) -> dict:
                                  "fall_time_s_mean": float(fall_mean[i, j]), "distance_m_mean": float(dist[i, j]),
                                  "episodes": episodes})
             print(f"{cond['name']} {backend}: success {succ.mean():.2f} overall, {r.wall_s:.1f} s", flush=True)
-    doc = {"experiment": RECOVERY, "quick": bool(args.quick), "policy": policy, "command": _command_line(argv),
+    doc = {"experiment": RECOVERY, "quick": bool(args.quick), "policy": policy, "policy_sha256": sha256,
+           "command": _command_line(argv),
            "magnitudes_n": mags, "directions_deg": dirs, "push_seconds": dur, "push_at_s": at,
            "episodes": episodes, "seconds": seconds, "seed": args.seed, "backends": list(common.backends(args)),
            "conditions": conditions, "results": results}
@@ -258,7 +263,7 @@ def phase(args, argv) -> dict:
     results, rows = {}, []
     for label, policy in policies.items():
         scen = [evaluation.Scenario(terrain="flat", speed=0.0, pushes=(spec,)) for _, _, spec in specs]
-        results[label] = {"policy": policy}
+        results[label] = {"policy": policy, "sha256": common.policy_file_sha256(policy)}
         for backend in common.backends(args):
             r = _run(policy, scen, episodes, seconds, backend, args)
             succ = np.asarray([s["success_rate"] for s in r.summaries]).reshape(len(dirs), len(times))
@@ -378,6 +383,7 @@ def portrait(args, argv) -> dict:
     if not math.isfinite(speed):
         common.fail("--speed must be finite")
     policy = _policy(args.policy, "command")
+    sha256 = common.policy_file_sha256(policy)  # of the file the episodes play
     out = common.out_dir(args, PORTRAIT)
     cols = [model.ACTUATED.index(j) for j in JOINTS]
     dt = _control_dt(policy)
@@ -411,7 +417,8 @@ def portrait(args, argv) -> dict:
         series[backend] = (t, q, qd, live)
         print(f"{backend}: success {lc['success']}, returned {lc.get('returned')}, "
               f"relative distance {lc.get('relative_distance')}", flush=True)
-    doc = {"experiment": PORTRAIT, "quick": bool(args.quick), "policy": policy, "command": _command_line(argv),
+    doc = {"experiment": PORTRAIT, "quick": bool(args.quick), "policy": policy, "policy_sha256": sha256,
+           "command": _command_line(argv),
            "push": spec, "push_n": force_n, "push_seconds": dur, "push_direction_deg": direction, "push_at_s": at,
            "seconds": seconds, "speed_mps": speed, "seed": args.seed, "joints": [f"left_{j}" for j in JOINTS],
            "after_window_s": AFTER_S, "backends": list(common.backends(args)), "results": res}
@@ -456,6 +463,7 @@ def stair_actions(args, argv) -> dict:
     tread = _positive(args.tread, "tread")
     seconds = _positive(args.seconds if args.seconds is not None else (5.0 if args.quick else 10.0), "seconds")
     policy = _policy(args.policy, "stair")
+    sha256 = common.policy_file_sha256(policy)  # of the file the episodes play
     settle = args.settle
     if not (math.isfinite(settle) and 0 <= settle < seconds):
         common.fail(f"--settle {settle} must lie in [0, --seconds {seconds:g})")
@@ -488,7 +496,8 @@ def stair_actions(args, argv) -> dict:
                                     np.where(live, np.asarray(r.logs.pos[s, 0, :, 0], float), np.nan))
             print(f"{backend} {spec}: success {entry['success']}, distance {entry['distance_m']:.2f} m", flush=True)
         res[backend] = per
-    doc = {"experiment": STAIRS, "quick": bool(args.quick), "policy": policy, "command": _command_line(argv),
+    doc = {"experiment": STAIRS, "quick": bool(args.quick), "policy": policy, "policy_sha256": sha256,
+           "command": _command_line(argv),
            "tread_m": tread, "heights_m": heights, "seconds": seconds, "seed": args.seed, "stats_from_s": settle,
            "action_names": list(pol.ACTION_NAMES), "backends": list(common.backends(args)), "results": res}
     common.write_json(out / "results.json", doc)

@@ -9,6 +9,7 @@ under the robot's motor limits and contact stiffness, which the model idealises 
 Writes experiments/results/robustness[-quick]/ (or --out): results.json, results.csv (one row per policy x
 terrain x dynamics x backend: the evaluation summary and `walked_rate`, the share of episodes without a fall
 that covered a quarter of v_x^d T at least) and robustness.png (walked share per dynamics shift).
+results.json's `policy_sha256` holds {task: SHA-256 of the policy file its rows were measured with}.
 All dynamics of one policy and terrain are one `evaluation.run` call (one MJX compile).
 """
 
@@ -59,9 +60,9 @@ def main(argv=None) -> int:
         if not args.merge_into:
             common.fail("--merge-from needs --merge-into DIR (the results its rows replace)")
         run = _run_rows(pathlib.Path(args.merge_from), tasks, episodes, seconds)
-        rows, command = _merged(pathlib.Path(args.merge_into), run["rows"], tasks, episodes, seconds,
-                                f"{run['command']} (from {args.merge_from})")
-        _write(pathlib.Path(args.merge_into), episodes, seconds, rows, command)
+        rows, command, sha256 = _merged(pathlib.Path(args.merge_into), run["rows"], tasks, episodes, seconds,
+                                        f"{run['command']} (from {args.merge_from})", run["policy_sha256"])
+        _write(pathlib.Path(args.merge_into), episodes, seconds, rows, command, sha256)
         print(f"wrote {args.merge_into}")
         return 0
     if args.merge_into:  # refuse a folder it cannot merge into before the measurement, not after it
@@ -69,7 +70,7 @@ def main(argv=None) -> int:
     from mjx_digit import evaluation
 
     out = common.out_dir(args, NAME)
-    rows = []
+    rows, sha256 = [], common.policy_sha256s(tasks)
     for task in tasks:
         for ter in TERRAINS[task]:
             scenarios = [evaluation.Scenario(terrain=ter, dynamics=spec) for spec in SHIFTS.values()]
@@ -84,19 +85,24 @@ def main(argv=None) -> int:
                 print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(SHIFTS, walked)),
                       flush=True)
     if args.merge_into:
-        rows, command = _merged(pathlib.Path(args.merge_into), rows, tasks, episodes, seconds, command.strip())
+        rows, command, sha256 = _merged(pathlib.Path(args.merge_into), rows, tasks, episodes, seconds, command.strip(),
+                                        sha256)
         out = pathlib.Path(args.merge_into)
-    _write(out, episodes, seconds, rows, command.strip())
+    _write(out, episodes, seconds, rows, command.strip(), sha256)
     print(f"wrote {out}")
     return 0
 
 
-def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, seconds: float, command: str):
+def _merged(folder: pathlib.Path, rows: list, tasks: list, episodes: int, seconds: float, command: str,
+            sha256: dict) -> tuple[list, str, dict]:
     """The rows of folder/results.json with those of `tasks` replaced by `rows`; its command with this one
-    appended. Exits (common.fail) if that run cannot be read or its episodes or seconds differ from this one's."""
+    appended; its policy_sha256 with those of `tasks` replaced by `sha256` (the hashes `rows` were measured
+    with). Exits (common.fail) if that run cannot be read or its episodes or seconds differ from this one's."""
     old = _read_run(folder, "--merge-into", episodes, seconds)
     kept = [r for r in old["rows"] if r["policy"] not in tasks]
-    return kept + rows, f"{old['command']} ; {command} (merged: its {', '.join(tasks)} rows replaced)"
+    hashes = {t: h for t, h in old["policy_sha256"].items() if t not in tasks}
+    hashes |= {t: sha256[t] for t in tasks if t in sha256}
+    return kept + rows, f"{old['command']} ; {command} (merged: its {', '.join(tasks)} rows replaced)", hashes
 
 
 def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) -> dict:
@@ -107,13 +113,14 @@ def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) 
     missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have]
     if missing:
         common.fail(f"--merge-from: {folder / 'results.json'} lacks {len(missing)} row(s) of --policies, e.g. {missing[0]}")
-    return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks])
+    return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks],
+                policy_sha256={t: h for t, h in run["policy_sha256"].items() if t in tasks})
 
 
 def _read_run(folder: pathlib.Path, flag: str, episodes: int, seconds: float) -> dict:
     """folder/results.json of a robustness run, every row naming its policy, terrain and dynamics, measured
-    with `episodes` x `seconds` (its `command` "an earlier run" where it names none). Exits (common.fail,
-    naming `flag`) otherwise."""
+    with `episodes` x `seconds` (its `command` "an earlier run" where it names none, its `policy_sha256` {}
+    where it records none). Exits (common.fail, naming `flag`) otherwise."""
     import json
 
     path = folder / "results.json"
@@ -128,13 +135,15 @@ def _read_run(folder: pathlib.Path, flag: str, episodes: int, seconds: float) ->
     if protocol != (episodes, seconds):
         common.fail(f"{flag}: {folder} holds {protocol[0]} x {protocol[1]} s episodes, this run {episodes} x {seconds} s")
     run.setdefault("command", "an earlier run")
+    run.setdefault("policy_sha256", {})
     return run
 
 
-def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command: str) -> None:
-    """results.json, results.csv and robustness.png of `rows` under `out`."""
+def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command: str, sha256: dict) -> None:
+    """results.json, results.csv and robustness.png of `rows` under `out`; sha256: {task: the hash of the
+    policy file its rows were measured with}."""
     common.write_json(out / "results.json", {"episodes": episodes, "seconds": seconds, "shifts": SHIFTS, "rows": rows,
-                                             "command": command})
+                                             "command": command, "policy_sha256": sha256})
     keys = list(dict.fromkeys(k for r in rows for k in r))  # merged runs may carry different metrics
     common.write_csv(out / "results.csv", [{k: r.get(k) for k in keys} for r in rows])
     fig, ax = common.figure(figsize=(9, 4))

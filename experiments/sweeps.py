@@ -9,6 +9,8 @@ Every experiment also takes --episodes N and --seconds S (override the full / qu
 --seed and --out (default experiments/results/<slope_sweep|velocity|cot>[-quick]/). With --backend both
 every number is computed in MJX and in native MuJoCo and shown side by side. Results are written only
 after the computation (atomic writers of common.py); bad input exits with code 2 and writes nothing.
+Each results.json names the committed policy file(s) it measured ("policy" or "policies") and their
+SHA-256 beside them ("policy_sha256": the hash, or {task: hash}).
 
 `report(results_root)` turns the result folders found under `results_root` into markdown sections.
 """
@@ -163,7 +165,8 @@ def slope_sweep(args) -> tuple[dict, list[dict]]:
 
     angles = parse_angles(args.angles) if args.angles is not None else parse_angles(",".join(map(str, ANGLES[args.quick])))
     scenarios = [evaluation.Scenario(terrain=f"slope:{a:g}") for a in angles]
-    out = _header(args, "slope-sweep") | {"policy": common.POLICY["slope"], "angles_deg": angles,
+    out = _header(args, "slope-sweep") | {"policy": common.POLICY["slope"],
+                                          "policy_sha256": common.file_sha256(common.POLICY["slope"]), "angles_deg": angles,
                                           "per_backend": {}, "episode_metrics": {}}
     rows = []
     for b in common.backends(args):
@@ -184,7 +187,8 @@ def velocity(args) -> tuple[dict, list[dict]]:
 
     vels = parse_velocities(args.velocities) if args.velocities is not None else list(VELOCITIES[args.quick])
     out = _header(args, "velocity") | {
-        "policies": {t: common.POLICY[t] for t in ("slope", "stair")}, "velocities_mps": vels,
+        "policies": {t: common.POLICY[t] for t in ("slope", "stair")},
+        "policy_sha256": common.policy_sha256s(("slope", "stair")), "velocities_mps": vels,
         "terrains": [{"name": n, "policy": t, "terrain": spec} for n, t, spec in VELOCITY_TERRAINS],
         "per_backend": {}, "episode_metrics": {}}
     rows = []
@@ -222,6 +226,7 @@ def cot(args) -> tuple[dict, list[dict]]:
     bs = common.backends(args)
     out = _header(args, "cot") | {
         "policies": {t: common.POLICY[t] for t in ("slope", "stair")},
+        "policy_sha256": common.policy_sha256s(("slope", "stair")),
         "groups": {g: {"policy": t, "variants": list(v)} for g, (t, v) in COT_GROUPS.items()},
         "paper": {g: {"ours_mean": p[0][0], "ours_std": p[0][1],
                       "baseline_nn_mean": p[1][0] if p[1] else None, "baseline_nn_std": p[1][1] if p[1] else None}

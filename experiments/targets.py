@@ -26,8 +26,15 @@ the three committed policies):
     python experiments/targets.py --table-only    # the table again from the folders, measuring nothing
     python experiments/targets.py --quick         # 2 episodes of 4 s (push at 2 s): a look, not the figures
 
-Writes experiments/results/targets[-quick]/ (or --out): results.json (the measured rows and the assembled
-table) and table.md. `report(results_root)` renders the table for REPORT.md.
+Each folder records the SHA-256 of the policy file it measured (limits/: each policy's "sha256"; cot/,
+robustness/, gate/TASK.json and the measured block here: "policy_sha256"; at_target/'s entries and
+push_phase/'s results: "sha256"); a row whose folder records another hash than the committed
+`experiments/policies/TASK.npz`'s, or none, is stale: not judged (met None), its measured text says to rerun
+it. Folders measured before the hashes were recorded were stamped once by `experiments/stamp_results.py`.
+
+Writes experiments/results/targets[-quick]/ (or --out): results.json (the measured rows, with the hashes of
+the policy files they measured, and the assembled table) and table.md. `report(results_root)` renders the
+table for REPORT.md.
 """
 
 from __future__ import annotations
@@ -57,7 +64,7 @@ def measure(args) -> dict:
     from mjx_digit import evaluation
 
     episodes, seconds, push_seconds, at = (2, 4.0, 4.0, 2.0) if args.quick else (16, 20.0, 10.0, 4.0)
-    bands, pushes = {}, {}
+    bands, pushes, sha256 = {}, {}, common.policy_sha256s(TASKS)
     for task in TASKS:
         try:
             r = evaluation.run(common.POLICY[task], [evaluation.Scenario(terrain=TRAINING[task])], episodes, seconds,
@@ -76,10 +83,22 @@ def measure(args) -> dict:
         print(f"{task}: in all bands {bands[task]['in_band_frac']:.2f} of live steps; pushes "
               + ", ".join(f"{k} {v:.2f}" for k, v in pushes[task].items()), flush=True)
     return {"episodes": episodes, "seconds": seconds, "push_episode_seconds": push_seconds, "push_at_s": at,
-            "push": f"{PUSH_N:g} N for {PUSH_S:g} s", "bands": bands, "pushes": pushes, "backend": NATIVE}
+            "push": f"{PUSH_N:g} N for {PUSH_S:g} s", "bands": bands, "pushes": pushes, "backend": NATIVE,
+            "policy_sha256": sha256}
 
 
 # ---------------------------------------------------------------------------------------------- assemble
+
+def _stale(recorded: str | None, task: str, target: str, folder: str, rerun: str) -> dict | None:
+    """The row of `task`'s `target` (met None) when `folder` measured it with another policy file than the
+    committed one: `recorded`, the SHA-256 the folder records for it, differs from the committed file's, or
+    is None (none recorded). None when the folder measured the committed file."""
+    if recorded == common.file_sha256(common.POLICY[task]):
+        return None
+    why = f"measured with another policy file (sha256 {recorded[:8]}...)" if recorded else "no policy hash recorded"
+    return {"policy": f"pi_{task}", "target": target, "measured": f"stale: {why}; rerun `{rerun}`", "met": None,
+            "source": f"{folder}/"}
+
 
 def _limit(limits, policy: str, kind: str):
     """(value, status) of a native limit, or (None, why) when it was not measured."""
@@ -118,14 +137,20 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
 
     def limit_row(policy, kind, unit, target, ok, goal=None):
         """The verdict is the limit's (the 16-episode bisection); where at_target.py measured the kind at the
-        target value itself (`goal`), its pooled count over several seeds is shown beside it."""
+        target value itself (`goal`), its pooled count over several seeds is shown beside it (or that it is
+        stale: measured with another policy file)."""
         value, status = _limit(limits, policy, kind)
+        if status != "not measured" and (stale := _stale(limits["policies"][policy].get("sha256"), policy, target,
+                                                          lf, "python experiments/limits.py")):
+            out.append(stale)
+            return
         met = None if value is None and status == "not measured" else (value is not None and ok(value, status))
         text, source = _fmt_limit(value, status, unit), f"{lf}/" if lf else "limits/ (missing)"
         e = _at_target(at, policy, kind, goal)
         if e is not None:
-            text += (f"; at {goal:g} {unit}: {e['ok']} of {e['episodes']} ({e['rate']:.3f} +- {e['stderr']:.3f}, "
-                     f"{len(e['per_seed'])} seeds)")
+            old = _stale(e.get("sha256"), policy, target, af, "python experiments/at_target.py")
+            text += f"; at {goal:g} {unit}: " + (old["measured"] if old else f"{e['ok']} of {e['episodes']} ("
+                                                 f"{e['rate']:.3f} +- {e['stderr']:.3f}, {len(e['per_seed'])} seeds)")
             source += f", {af}/"
         out.append({"policy": f"pi_{policy}", "target": target, "measured": text, "met": met, "source": source})
 
@@ -136,9 +161,14 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
             out.append({"policy": "pi_slope", "target": f"{group}s, never trained on", "measured": "not measured",
                         "met": None, "source": "cot/ (missing)"})
             continue
+        target = f"{group}s, never trained on (each variant >= 80 %)"
+        if stale := _stale(cot.get("policy_sha256", {}).get("slope"), "slope", target, cf,
+                           "python experiments/sweeps.py cot"):
+            out.append(stale)
+            continue
         variants = {k: v["success_rate"] for k, v in cot["variants"][NATIVE].items() if v.get("group") == group}
         worst = min(variants.values())
-        out.append({"policy": "pi_slope", "target": f"{group}s, never trained on (each variant >= 80 %)",
+        out.append({"policy": "pi_slope", "target": target,
                     "measured": ", ".join(f"{k}: {v:.2f}" for k, v in variants.items()), "met": worst >= WALK_SHARE,
                     "source": f"{cf}/"})
     limit_row("stair", "stair_up", "m", "steps up to 0.15 m, up", lambda v, s: v >= 0.15 - 1e-9, 0.15)
@@ -158,6 +188,12 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
                         "measured": "not measured", "met": None, "source": "targets/ (run targets.py)"})
             out.append({"policy": f"pi_{task}", "target": "recovers from 120 N, 0.1 s pushes, side and front, in place",
                         "measured": "not measured", "met": None, "source": "targets/ (run targets.py)"})
+            continue
+        stale = [_stale(measured.get("policy_sha256", {}).get(task), task, t, NAME, "python experiments/targets.py")
+                 for t in ("torso in all bands >= 95 % of live steps (training set)",
+                           "recovers from 120 N, 0.1 s pushes, side and front, in place")]
+        if stale[0]:
+            out += stale
             continue
         b = measured["bands"][task]
         out.append({"policy": f"pi_{task}", "target": f"torso in all bands >= 95 % of live steps ({b['terrain']})",
@@ -179,10 +215,12 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         target = "recovers from 120 N, 0.1 s pushes, side and front, in place, at every phase of a stride"
         res = phase.get("results", {}).get(task, {})
         cell = res.get(NATIVE)
-        if (cell is None or not same_push
-                or pathlib.Path(res.get("policy", "")).resolve() != pathlib.Path(common.POLICY[task]).resolve()):
+        if cell is None or not same_push:
             out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
                         "source": "push_phase/ (run pushes.py phase)"})
+            continue
+        if stale := _stale(res.get("sha256"), task, target, phf, "python experiments/pushes.py phase"):
+            out.append(stale)
             continue
         parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
                  for d, v, w, t in zip(phase["directions_deg"], cell["over_stride"], cell["worst"], cell["worst_time_s"])]
@@ -200,6 +238,10 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
                         "source": "gate/ (missing)"})
             continue
         v = json.load(open(path))
+        if stale := _stale(v.get("policy_sha256"), task, target, "gate",
+                           f"python -m mjx_digit.gate POLICY --out gate/{task}.json"):
+            out.append(stale)
+            continue
         b = v["backends"]
         out.append({"policy": f"pi_{task}", "target": target + f" ({v['gate']['episodes']} x {v['gate']['seconds']:g} s)",
                     "measured": f"MJX {b['mjx']['success_rate']:.2f}, native {b['mujoco']['success_rate']:.2f} on {v['terrain']}",
@@ -211,6 +253,10 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         if not cells:
             out.append({"policy": f"pi_{task}", "target": "walks under mass +-15 %, friction 0.5-1.2, +5 ms delay",
                         "measured": "not measured", "met": None, "source": "robustness/ (missing)"})
+            continue
+        if stale := _stale(rob.get("policy_sha256", {}).get(task), task,
+                           "walks under mass +-15 %, friction 0.5-1.2, +5 ms delay", rf, "python experiments/robustness.py"):
+            out.append(stale)
             continue
         worst = {}
         for r in cells:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -43,12 +44,15 @@ def terrain_of(task: str) -> str:
 
 def check(policy_path: str, cfg: GateConfig = GateConfig(), seed: int = 0, workers: int = 1,
           max_batch: int = 4096) -> dict[str, Any]:
-    """The gate's verdict as a JSON-able dict: per backend the summary's KEYS, `gap` (|MJX - native|
-    success), `passed` and `why` (the reasons it failed; empty when it passed). Raises
-    export.PolicyFileError / evaluation.EvaluationError for a policy that cannot be evaluated."""
+    """The gate's verdict as a JSON-able dict: the policy's path and `policy_sha256` (of the file's bytes),
+    per backend the summary's KEYS, `gap` (|MJX - native| success), `passed` and `why` (the reasons it
+    failed; empty when it passed). Raises export.PolicyFileError / evaluation.EvaluationError for a policy
+    that cannot be evaluated."""
     if cfg.episodes < 1 or not 0 < cfg.seconds < math.inf or not 0 <= cfg.min_success <= 1 or not 0 <= cfg.max_gap <= 1:
         raise evaluation.EvaluationError(f"gate settings out of range: {cfg}")
     task = evaluation.load_policy(policy_path).task
+    with open(policy_path, "rb") as f:
+        sha256 = hashlib.sha256(f.read()).hexdigest()
     scenario = evaluation.Scenario(terrain=terrain_of(task))
     per, wall = {}, {}
     for backend in BACKENDS:
@@ -61,8 +65,8 @@ def check(policy_path: str, cfg: GateConfig = GateConfig(), seed: int = 0, worke
            for b in BACKENDS if per[b]["success_rate"] < cfg.min_success]
     if gap > cfg.max_gap + 1e-12:
         why.append(f"MJX and native success differ by {gap:.2f}, over {cfg.max_gap:.2f}")
-    return {"policy": os.path.abspath(policy_path), "task": task, "terrain": scenario.terrain, "seed": seed,
-            "gate": dataclasses.asdict(cfg), "backends": per, "gap": gap, "passed": not why, "why": why, "wall_s": wall}
+    return {"policy": os.path.abspath(policy_path), "policy_sha256": sha256, "task": task, "terrain": scenario.terrain,
+            "seed": seed, "gate": dataclasses.asdict(cfg), "backends": per, "gap": gap, "passed": not why, "why": why, "wall_s": wall}
 
 
 def line(verdict: dict[str, Any]) -> str:

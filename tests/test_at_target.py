@@ -18,6 +18,7 @@ def test_counts_per_seed_pool_and_merge(experiment_script, tmp_path):
     assert flat["rate"] == 1.0 and flat["stderr"] == 0.0 and flat["meets"]
     assert all(r["distance_m_mean"] >= 0.1 for r in flat["per_seed"])
     assert fast["ok"] == 0 and fast["rate"] == 0.0 and not fast["meets"] and fast["per_seed"][0]["vx_mean_mps_mean"] < 0.7
+    assert [e["sha256"] for e in (flat, fast)] == [at.common.file_sha256(at.common.POLICY[t]) for t in ("stair", "command")]
     # the same point again replaces its entry; the other stays
     assert at.main(["--policy", "stair", "--kind", "stair_down", "--value", "0", "--seeds", "2", *base]) == 0
     doc = json.load(open(out / "results.json"))

@@ -1,5 +1,6 @@
 """The sim-to-sim gate (gate.py): one verdict from the same episodes in MJX and native MuJoCo."""
 
+import hashlib
 import json
 import math
 import pathlib
@@ -34,6 +35,7 @@ def test_verdict(monkeypatch, rates, passed, why):
     monkeypatch.setattr(evaluation, "run", _fake_run(rates))
     v = gate.check(COMMAND, GateConfig(episodes=4, seconds=1.0))
     assert v["passed"] is passed and v["task"] == "command" and v["terrain"] == "flat"
+    assert v["policy_sha256"] == hashlib.sha256(pathlib.Path(COMMAND).read_bytes()).hexdigest()  # the file measured
     assert v["gap"] == pytest.approx(abs(rates["mjx"] - rates["mujoco"]))
     assert v["backends"]["mjx"]["cot_mean"] is None  # NaN -> null: the verdict is valid JSON
     json.loads(json.dumps(v, allow_nan=False))

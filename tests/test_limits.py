@@ -115,6 +115,17 @@ def test_tiny_run(tmp_path):
     assert list(limits.merge([res | first, third])["policies"]) == ["slope", "command"]
     with pytest.raises(ValueError, match="differ in episodes"):
         limits.merge([res, other | {"episodes": 3}])
+    # each policy's entry names its file's hash; the same policy name from two files does not merge
+    assert res["policies"]["slope"]["file"] == "experiments/policies/slope.npz"
+    assert res["policies"]["slope"]["sha256"] == limits.common.file_sha256(limits.common.POLICY["slope"])
+    assert merged["policies"]["slope"]["sha256"] == res["policies"]["slope"]["sha256"]
+    replaced = json.loads(json.dumps(other))
+    replaced["policies"]["slope"]["sha256"] = "0" * 64
+    with pytest.raises(ValueError, match="measured slope from different policy files"):
+        limits.merge([res, replaced])
+    del replaced["policies"]["slope"]["sha256"]  # a run that recorded none is not taken for the same file either
+    with pytest.raises(ValueError, match="measured slope from different policy files"):
+        limits.merge([res, replaced])
 
 
 @pytest.mark.parametrize("args", [

@@ -28,6 +28,7 @@ def test_recovery_tiny(tmp_path):
     assert p.returncode == 0, p.stderr
     doc = json.loads((out / "results.json").read_text())
     assert doc["magnitudes_n"] == [0.0, 150.0] and doc["directions_deg"] == [90.0]
+    assert doc["policy"] == COMMAND and len(doc["policy_sha256"]) == 64
     grid = np.asarray(doc["results"]["in_place"]["mujoco"]["success_rate"], float)
     assert grid.shape == (2, 1)
     assert np.all((grid >= 0) & (grid <= 1))
@@ -53,6 +54,10 @@ def test_phase_tiny_a_hard_push_fails_at_every_time_and_none_recovers(tmp_path):
     cell = doc["results"]["command"]["mujoco"]
     assert doc["push_times_s"] == [1.0, 1.2] and cell["success_rate"] == [[0.0, 0.0]]
     assert cell["over_stride"] == [0.0] and cell["worst_time_s"] == [1.0]
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import common as experiments_common
+
+    assert doc["results"]["command"]["sha256"] == experiments_common.file_sha256(COMMAND)  # the file measured
     assert (hard / "results.csv").read_text().count("\n") == 3  # header + 2 cells
     assert (hard / "push_phase.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     p = _run(*common, "--magnitudes", "0", "--out", str(none))

@@ -12,18 +12,20 @@ def _rows(policy, terrain, rate, mod):
 def test_merge_into_replaces_only_the_policies_measured(tmp_path, experiment_script):
     mod = experiment_script("robustness")
     old = _rows("slope", "slope:13", 0.5, mod) + _rows("stair", "stairs:0.4,0.085", 0.25, mod)
-    (tmp_path / "results.json").write_text(json.dumps({"episodes": 16, "seconds": 20.0, "rows": old, "command": "first"}))
+    (tmp_path / "results.json").write_text(json.dumps({"episodes": 16, "seconds": 20.0, "rows": old, "command": "first",
+                                                       "policy_sha256": {"slope": "a" * 64, "stair": "b" * 64}}))
     new = [dict(r, settled_frac=0.9) for r in _rows("stair", "stairs:0.4,0.085", 1.0, mod)]  # a metric the old run lacks
-    rows, command = mod._merged(tmp_path, new, ["stair"], 16, 20.0, "second")
+    rows, command, sha256 = mod._merged(tmp_path, new, ["stair"], 16, 20.0, "second", {"stair": "c" * 64})
     assert [r["walked_rate"] for r in rows if r["policy"] == "slope"] == [0.5] * len(mod.SHIFTS)
     assert [r["walked_rate"] for r in rows if r["policy"] == "stair"] == [1.0] * len(mod.SHIFTS)
     assert command.startswith("first ; second")
-    mod._write(tmp_path, 16, 20.0, rows, command)
+    assert sha256 == {"slope": "a" * 64, "stair": "c" * 64}  # the kept rows' hash kept, the re-measured one's new
+    mod._write(tmp_path, 16, 20.0, rows, command, sha256)
     again = json.loads((tmp_path / "results.json").read_text())
-    assert again["rows"] == rows and (tmp_path / "robustness.png").stat().st_size > 0
+    assert again["rows"] == rows and again["policy_sha256"] == sha256 and (tmp_path / "robustness.png").stat().st_size > 0
     assert "settled_frac" in (tmp_path / "results.csv").read_text().splitlines()[0]
     with pytest.raises(SystemExit) as e:  # another protocol does not merge
-        mod._merged(tmp_path, new, ["stair"], 4, 5.0, "quick")
+        mod._merged(tmp_path, new, ["stair"], 4, 5.0, "quick", {})
     assert e.value.code == 2
 
 
@@ -36,13 +38,16 @@ def test_merge_from_takes_an_earlier_runs_rows_without_measuring(tmp_path, exper
     into, run = tmp_path / "into", tmp_path / "run"
     into.mkdir(), run.mkdir()
     (into / "results.json").write_text(json.dumps(
-        {"episodes": 16, "seconds": 20.0, "rows": _full("slope", 0.5, mod) + _full("stair", 0.25, mod), "command": "first"}))
+        {"episodes": 16, "seconds": 20.0, "rows": _full("slope", 0.5, mod) + _full("stair", 0.25, mod), "command": "first",
+         "policy_sha256": {"slope": "a" * 64, "stair": "b" * 64}}))
     (run / "results.json").write_text(json.dumps(
-        {"episodes": 16, "seconds": 20.0, "rows": _full("slope", 0.9, mod) + _full("command", 0.1, mod), "command": "second"}))
+        {"episodes": 16, "seconds": 20.0, "rows": _full("slope", 0.9, mod) + _full("command", 0.1, mod), "command": "second",
+         "policy_sha256": {"slope": "c" * 64, "command": "d" * 64}}))
     assert mod.main(["--policies", "slope", "--merge-into", str(into), "--merge-from", str(run)]) == 0
     merged = json.loads((into / "results.json").read_text())
     by = {p: sorted({r["walked_rate"] for r in merged["rows"] if r["policy"] == p}) for p in ("slope", "stair", "command")}
     assert by == {"slope": [0.9], "stair": [0.25], "command": []}  # the run's other policy is not taken
+    assert merged["policy_sha256"] == {"stair": "b" * 64, "slope": "c" * 64}  # each row's hash comes with it
     assert merged["command"].startswith("first ; second (from ") and (into / "robustness.png").stat().st_size > 0
     for argv, word in ((["--policies", "stair", "--merge-into", str(into), "--merge-from", str(run)], "lacks"),
                        (["--policies", "slope", "--merge-from", str(run)], "needs --merge-into"),

@@ -38,6 +38,10 @@ def test_slope_sweep_files(results):
     assert (d / "slope_sweep.png").read_bytes().startswith(b"\x89PNG")
     res = json.loads((d / "results.json").read_text())
     assert res["angles_deg"] == [0.0, 5.0]
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import common
+
+    assert res["policy_sha256"] == common.file_sha256(res["policy"])  # the file measured, beside its path
     assert res["backends"] == ["mujoco"] and res["episodes"] == 1 and res["seconds"] == 2.0
     assert "slope-sweep" in res["command"] and res["wall_s"]["mujoco"] > 0
     per = res["per_backend"]["mujoco"]
@@ -66,6 +70,7 @@ def test_cot_files(results):
     d = results / "cot-quick"
     assert (d / "cot.png").read_bytes().startswith(b"\x89PNG")
     res = json.loads((d / "results.json").read_text())
+    assert set(res["policy_sha256"]) == set(res["policies"]) == {"slope", "stair"}
     pooled = res["per_backend"]["mujoco"]
     assert list(pooled) == ["slope", "varying slope", "sinusoid", "stairs"]
     assert pooled["slope"]["episodes"] == 5 and pooled["stairs"]["episodes"] == 3

@@ -1,12 +1,18 @@
 """experiments/targets.py: issue 15's targets table from the results folders and its own two rows."""
 
+import hashlib
 import json
 import pathlib
 import subprocess
 import sys
 
+import pytest
+
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "experiments" / "targets.py"
+# the committed policy files' hashes: what a folder measured with them records
+SHA = {t: hashlib.sha256((REPO / "experiments" / "policies" / f"{t}.npz").read_bytes()).hexdigest()
+       for t in ("slope", "stair", "command")}
 
 
 def _limit(value, status="bracketed"):
@@ -15,14 +21,17 @@ def _limit(value, status="bracketed"):
 
 def _folders(root):
     limits = {"policies": {
-        "slope": {"limits": {"incline": _limit(25.0, "at hi"), "decline": _limit(-9.8)}},
-        "stair": {"limits": {"stair_up": _limit(0.09), "stair_down": _limit(-0.16)}},
-        "command": {"limits": {"forward": _limit(0.65), "forward_ramp": _limit(1.0, "at hi"), "backward": _limit(-0.1), "sideways": _limit(None, "below lo"),
-                               "turn": _limit(20.0)}}}}
-    cot = {"variants": {"mujoco": {"varying:a": {"group": "varying slope", "success_rate": 0.9},
+        "slope": {"sha256": SHA["slope"], "limits": {"incline": _limit(25.0, "at hi"), "decline": _limit(-9.8)}},
+        "stair": {"sha256": SHA["stair"], "limits": {"stair_up": _limit(0.09), "stair_down": _limit(-0.16)}},
+        "command": {"sha256": SHA["command"], "limits": {"forward": _limit(0.65), "forward_ramp": _limit(1.0, "at hi"),
+                                                         "backward": _limit(-0.1), "sideways": _limit(None, "below lo"),
+                                                         "turn": _limit(20.0)}}}}
+    cot = {"policy_sha256": {"slope": SHA["slope"], "stair": SHA["stair"]},
+           "variants": {"mujoco": {"varying:a": {"group": "varying slope", "success_rate": 0.9},
                                    "varying:b": {"group": "varying slope", "success_rate": 0.5},
                                    "sine:a": {"group": "sinusoid", "success_rate": 1.0}}}}
-    rob = {"rows": [{"policy": "command", "backend": "mujoco", "terrain": "flat", "dynamics": d, "walked_rate": w}
+    rob = {"policy_sha256": {"command": SHA["command"]},
+           "rows": [{"policy": "command", "backend": "mujoco", "terrain": "flat", "dynamics": d, "walked_rate": w}
                     for d, w in (("nominal", 1.0), ("mass -15%", 1.0), ("mass +15%", 0.9), ("friction 0.5", 0.8),
                                  ("friction 1.2", 1.0), ("delay +5 ms", 0.85), ("robot-like", 0.0))]}
     for name, doc in (("limits", limits), ("cot", cot), ("robustness", rob)):
@@ -30,13 +39,18 @@ def _folders(root):
         (root / name / "results.json").write_text(json.dumps(doc))
 
 
+def _measured(tasks):
+    band = {"success_rate": 1.0, "in_band_frac": 0.96, "in_roll_frac": 0.97, "in_pitch_frac": 1.0, "in_yaw_frac": 1.0,
+            "in_height_frac": 0.99, "terrain": "flat"}
+    return {"bands": {t: dict(band, in_band_frac=0.96 if t == "command" else 0.4) for t in tasks},
+            "pushes": {t: {"front": 1.0, "left": 0.75 if t == "stair" else 0.9, "right": 1.0} for t in tasks},
+            "policy_sha256": dict(SHA)}
+
+
 def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
     mod = experiment_script("targets")
     _folders(tmp_path)
-    band = {"success_rate": 1.0, "in_band_frac": 0.96, "in_roll_frac": 0.97, "in_pitch_frac": 1.0, "in_yaw_frac": 1.0,
-            "in_height_frac": 0.99, "terrain": "flat"}
-    measured = {"bands": {t: dict(band, in_band_frac=0.96 if t == "command" else 0.4) for t in mod.TASKS},
-                "pushes": {t: {"front": 1.0, "left": 0.75 if t == "stair" else 0.9, "right": 1.0} for t in mod.TASKS}}
+    measured = _measured(mod.TASKS)
     rows = {(r["policy"], r["target"].split(" (")[0]): r for r in mod.rows(tmp_path, measured)}
     met = {k: r["met"] for k, r in rows.items()}
     assert met[("pi_slope", "incline up to +25 deg")] is True  # ">= hi" passes
@@ -58,7 +72,7 @@ def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
     gates = {r["policy"]: r for r in rows.values() if r["target"].startswith("sim-to-sim gate")}
     assert all(r["met"] is None for r in gates.values())  # no gate/ folder here
     (tmp_path / "gate").mkdir()
-    (tmp_path / "gate" / "stair.json").write_text(json.dumps({"passed": False, "terrain": "train:stair",
+    (tmp_path / "gate" / "stair.json").write_text(json.dumps({"passed": False, "terrain": "train:stair", "policy_sha256": SHA["stair"],
         "gate": {"episodes": 32, "seconds": 20.0}, "backends": {"mjx": {"success_rate": 0.9}, "mujoco": {"success_rate": 0.7}}}))
     stair = [r for r in mod.rows(tmp_path, measured) if r["policy"] == "pi_stair" and r["target"].startswith("sim-to-sim")]
     assert stair[0]["met"] is False and stair[0]["measured"] == "MJX 0.90, native 0.70 on train:stair"
@@ -68,10 +82,10 @@ def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
     # at_target.py's pooled count at the target value is shown beside the limit; the verdict stays the limit's
     (tmp_path / "at_target").mkdir()
     (tmp_path / "at_target" / "results.json").write_text(json.dumps({"entries": [
-        {"policy": "stair", "kind": "stair_down", "value": -0.15, "ok": 51, "episodes": 64, "rate": 51 / 64,
-         "stderr": 0.05, "per_seed": [{}] * 4},
-        {"policy": "stair", "kind": "stair_up", "value": 0.12, "ok": 64, "episodes": 64, "rate": 1.0, "stderr": 0.0,
-         "per_seed": [{}] * 4}]}))  # not the target value: not shown
+        {"policy": "stair", "sha256": SHA["stair"], "kind": "stair_down", "value": -0.15, "ok": 51, "episodes": 64,
+         "rate": 51 / 64, "stderr": 0.05, "per_seed": [{}] * 4},
+        {"policy": "stair", "sha256": SHA["stair"], "kind": "stair_up", "value": 0.12, "ok": 64, "episodes": 64,
+         "rate": 1.0, "stderr": 0.0, "per_seed": [{}] * 4}]}))  # not the target value: not shown
     again = {(r["policy"], r["target"].split(" (")[0]): r for r in mod.rows(tmp_path, measured)}
     down, up = again[("pi_stair", "steps up to 0.15 m, down")], again[("pi_stair", "steps up to 0.15 m, up")]
     assert down["measured"] == "-0.16 m; at -0.15 m: 51 of 64 (0.797 +- 0.050, 4 seeds)" and down["met"] is True
@@ -85,13 +99,13 @@ def test_rows_judge_each_target_from_the_folders(tmp_path, experiment_script):
 
 def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experiment_script):
     """pushes.py phase's folder: met when every direction's share over the push times is >= 80 %, whatever the
-    worst single time; a folder measured with another policy file than the committed one is not measured."""
+    worst single time; a folder measured with another policy file than the committed one is stale."""
     mod = experiment_script("targets")
     times = [3.0, 3.1, 3.2, 3.3, 3.4]
     grid = {"slope": [[1] * 5, [1, 1, 1, 1, 0], [1] * 5],  # left 0.80 over the stride: met
             "stair": [[1] * 5, [1] * 5, [0, 1, 1, 0.5, 1]],  # right 0.70: not met
             "command": [[1] * 5] * 3}
-    results = {t: {"policy": mod.common.POLICY[t] if t != "command" else "other.npz",
+    results = {t: {"policy": mod.common.POLICY[t], "sha256": SHA[t] if t != "command" else "0" * 64,
                    "mujoco": {"success_rate": g, "over_stride": [sum(r) / 5 for r in g],
                               "worst": [min(r) for r in g], "worst_time_s": [times[r.index(min(r))] for r in g]}}
                for t, g in grid.items()}
@@ -104,7 +118,8 @@ def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experimen
     assert rows["pi_slope"]["measured"] == "front 1.00 (worst 1.00 at 3 s), left 0.80 (worst 0.00 at 3.4 s), right 1.00 (worst 1.00 at 3 s)"
     assert "(3-3.4 s, 5 times; >= 80 % each over the stride)" in rows["pi_slope"]["target"]
     assert rows["pi_stair"]["met"] is False and "right 0.70 (worst 0.00 at 3 s)" in rows["pi_stair"]["measured"]
-    assert rows["pi_command"]["met"] is None and rows["pi_command"]["measured"] == "not measured"
+    assert rows["pi_command"]["met"] is None and rows["pi_command"]["source"] == "push_phase/"
+    assert rows["pi_command"]["measured"].startswith("stale: measured with another policy file (sha256 00000000...)")
     # a folder measured with another push than the row's 120 N, 0.1 s is not measured
     doc = json.loads((tmp_path / "push_phase" / "results.json").read_text())
     (tmp_path / "push_phase" / "results.json").write_text(json.dumps(dict(doc, magnitude_n=100.0)))
@@ -116,6 +131,92 @@ def test_the_phase_row_judges_each_direction_over_the_stride(tmp_path, experimen
     (tmp_path / "push_phase" / "results.json").write_text(json.dumps(doc))
     rows = {r["policy"]: r for r in mod.rows(tmp_path, None) if "every phase of a stride" in r["target"]}
     assert rows["pi_slope"]["met"] is None and rows["pi_slope"]["measured"].endswith("; front not measured")
+
+
+def test_a_folder_measured_with_another_policy_file_is_stale(tmp_path, experiment_script, monkeypatch):
+    """A row whose folder records another hash than the committed policy file's, or none, is not judged
+    (met None) and says to rerun it; an at_target count of another file is not shown, marked stale instead."""
+    mod = experiment_script("targets")
+    _folders(tmp_path)
+    measured = _measured(mod.TASKS)
+    doc = json.loads((tmp_path / "limits" / "results.json").read_text())
+    doc["policies"]["slope"]["sha256"] = "ab" * 32
+    (tmp_path / "limits" / "results.json").write_text(json.dumps(doc))
+    doc = json.loads((tmp_path / "robustness" / "results.json").read_text())
+    del doc["policy_sha256"]
+    (tmp_path / "robustness" / "results.json").write_text(json.dumps(doc))
+    (tmp_path / "at_target").mkdir()
+    (tmp_path / "at_target" / "results.json").write_text(json.dumps({"entries": [
+        {"policy": "stair", "sha256": "cd" * 32, "kind": "stair_down", "value": -0.15, "ok": 51, "episodes": 64,
+         "rate": 51 / 64, "stderr": 0.05, "per_seed": [{}] * 4}]}))
+    rows = {(r["policy"], r["target"].split(" (")[0]): r for r in mod.rows(tmp_path, dict(measured, policy_sha256={}))}
+    incline = rows[("pi_slope", "incline up to +25 deg")]
+    assert incline["met"] is None and incline["source"] == "limits/"
+    assert incline["measured"] == ("stale: measured with another policy file (sha256 abababab...); "
+                                   "rerun `python experiments/limits.py`")
+    rob = rows[("pi_command", "walks under mass +-15 %, friction 0.5-1.2, +5 ms delay")]
+    assert rob["met"] is None and rob["measured"].startswith("stale: no policy hash recorded") and rob["source"] == "robustness/"
+    down = rows[("pi_stair", "steps up to 0.15 m, down")]  # the limit's verdict, the stale count not shown
+    assert down["met"] is True and "51 of 64" not in down["measured"] and down["source"] == "limits/, at_target/"
+    assert down["measured"].startswith("-0.16 m; at -0.15 m: stale: measured with another policy file (sha256 cdcdcdcd...)")
+    bands = [r for k, r in rows.items() if "torso" in k[1] or k[1] == "recovers from 120 N, 0.1 s pushes, side and front, in place"]
+    assert len(bands) == 6 and all(r["met"] is None and r["measured"].startswith("stale: no policy hash recorded")
+                                   and r["source"] == "targets/" for r in bands)
+    assert rows[("pi_stair", "steps up to 0.15 m, up")]["met"] is False  # a fresh entry is judged as before
+    # the committed pi_command replaced by another file: every row measured with the old one goes stale
+    _folders(tmp_path / "fresh")
+    fresh = mod.rows(tmp_path / "fresh", measured)
+    other = tmp_path / "command.npz"
+    other.write_bytes(b"another policy")
+    monkeypatch.setitem(mod.common.POLICY, "command", str(other))
+    now = mod.rows(tmp_path / "fresh", measured)
+    assert len(now) == len(fresh)
+    for r, was in zip(now, fresh):  # the same rows in the same order
+        if r["policy"] != "pi_command":
+            assert r == was  # the other policies' rows as they were
+        elif was["met"] is not None:  # every judged pi_command row (limits, robustness, bands, pushes) goes stale
+            assert r["met"] is None and r["measured"].startswith(
+                f"stale: measured with another policy file (sha256 {SHA['command'][:8]}...)"), was["target"]
+    assert sum(r["measured"].startswith("stale") for r in now) == 8  # 5 limits, bands, pushes, robustness
+
+
+def test_file_sha256_is_the_hash_of_the_bytes(tmp_path, experiment_script):
+    common = experiment_script("targets").common
+    f = tmp_path / "p.npz"
+    f.write_bytes(b"\x00policy\xff" * 1000)
+    assert common.file_sha256(f) == hashlib.sha256(f.read_bytes()).hexdigest() == common.file_sha256(str(f))
+    assert common.policy_sha256s(["slope", "command"]) == {t: SHA[t] for t in ("slope", "command")}
+    assert common.policy_file_sha256(str(f)) == common.file_sha256(f) and common.policy_file_sha256("hand-tuned-slope") is None
+
+
+def test_stamp_results_fills_absent_hashes_and_refuses_another(tmp_path, experiment_script, capsys):
+    stamp = experiment_script("stamp_results")
+    _folders(tmp_path)
+    doc = json.loads((tmp_path / "limits" / "results.json").read_text())
+    for entry in doc["policies"].values():
+        del entry["sha256"]
+    doc["policies"]["slope"] = {"file": "experiments/policies/slope.npz"} | doc["policies"]["slope"]
+    doc["policies"]["candidate"] = {"file": "runs/x/policy.npz", "limits": {}}  # not a committed file: left alone
+    (tmp_path / "limits" / "results.json").write_text(json.dumps(doc))
+    cot = json.loads((tmp_path / "cot" / "results.json").read_text())
+    (tmp_path / "cot" / "results.json").write_text(json.dumps(cot | {"policies": {"slope": "slope", "stair": "stair"}}))
+    (tmp_path / "gate").mkdir()
+    (tmp_path / "gate" / "slope.json").write_text(json.dumps({"policy": "/elsewhere/experiments/policies/slope.npz",
+                                                               "task": "slope"}, indent=2) + "\n")
+    assert stamp.main(["--root", str(tmp_path)]) == 0
+    limits = json.loads((tmp_path / "limits" / "results.json").read_text())["policies"]
+    assert list(limits["slope"])[:2] == ["file", "sha256"] and limits["slope"]["sha256"] == SHA["slope"]
+    assert "sha256" not in limits["stair"] and "sha256" not in limits["candidate"]  # no committed file named
+    gate = (tmp_path / "gate" / "slope.json").read_text()
+    assert json.loads(gate) == {"policy": "/elsewhere/experiments/policies/slope.npz", "policy_sha256": SHA["slope"],
+                                "task": "slope"} and gate.startswith('{\n  "policy"')  # the gate's own layout
+    assert stamp.main(["--root", str(tmp_path)]) == 0 and "stamped 0 file(s)" in capsys.readouterr().out
+    (tmp_path / "gate" / "slope.json").write_text(gate.replace(SHA["slope"], "0" * 64))
+    before = (tmp_path / "limits" / "results.json").read_text()
+    with pytest.raises(SystemExit) as e:
+        stamp.main(["--root", str(tmp_path)])
+    assert e.value.code == 2 and "another hash" in capsys.readouterr().err
+    assert (tmp_path / "limits" / "results.json").read_text() == before
 
 
 def test_quick_run_measures_the_two_rows_and_table_only_keeps_them(tmp_path):
