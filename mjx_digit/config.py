@@ -218,10 +218,21 @@ class ControlConfig:
     # treads are flat: the support plane there is a foot tipped on an edge) and the command task (flat).
     landing_on_plane: bool = False
     plane_max_pitch: float = 0.6  # rad (34 deg), the support-plane pitch the landing height follows at most
+    # Start-up from standing (gait.startup_offset): over the first startup_seconds of walking the leg-length
+    # target z0 + z' (the stance knee's and the landing height) is blended linearly from startup_toe_z, the
+    # standing pose's toe height below the hip (-0.938 m measured at the stand keyframe), to the walking
+    # nominal_toe z. Without it the stance knee is asked to lower the pelvis 4 cm within the first step; a
+    # 15 % heavier robot with 15 % weaker motors saturates that knee, the first swing foot stays loaded and
+    # lands ahead of the centre of mass, and the robot walks backwards until it falls (issue 15; BENCHMARKS.md
+    # "Starting from standing"). 0: off (the leg length is the walking one from the first step).
+    startup_seconds: float = 0.0
+    startup_toe_z: float = -0.94
 
     def __post_init__(self) -> None:
         if not 0.0 < self.swing_lead <= 1.0:
             raise ValueError(f"ControlConfig.swing_lead must be a phase in (0, 1], got {self.swing_lead!r}")
+        if not self.startup_seconds >= 0.0:
+            raise ValueError(f"ControlConfig.startup_seconds must be >= 0, got {self.startup_seconds!r}")
 
 
 # Per-task departures from ControlConfig. Stair policies (Section III-D): "we explicitly choose a higher
@@ -246,9 +257,13 @@ class ControlConfig:
 # at 2.0: at 2.5 it tracked commands worse (tried and reverted, same section). Retrained at 2.5 Hz (session 33)
 # it recovered in-place side pushes at every phase and the 0.5 m/s step from standing, but walked backwards and
 # fell when 10 % heavier with 10 % weaker motors (BENCHMARKS.md "pi_command retrained at 2.5 Hz"; not kept).
+# The command task starts from standing with the start-up blend (startup_seconds 0.5, one step at 2 Hz; session
+# 35, its matrix carried over): 0.5 m/s from standing 102 -> 121 of 128, 15 % heavier with 15 % weaker motors
+# 0 -> 16 of 16 (native; BENCHMARKS.md "Starting from standing"). The terrain tasks keep the immediate drop
+# to the walking leg length until their folders are measured with it.
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
-                "command": {"lateral_feedforward": 0.25},
+                "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.5},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 

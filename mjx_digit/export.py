@@ -62,14 +62,16 @@ FIELDS: dict[str, tuple[tuple[int, ...] | None, str]] = {
 EXTRA_FIELDS = tuple(key for key in FIELDS if key not in
                      ("M", "mask", "obs_mean", "obs_std", "task", "model_sha256", "version", "config"))
 ZERO_OR_ONE = "0|1"  # shape entry of OPTIONAL_FIELDS: a 1-D array of length 0 (the constant is off) or 1 (its value)
-# Controller constants added after the format (config.ControlConfig; sessions 15-32): every export since
-# session 34 carries them, a file written before lacks them and still loads (its Policy has None there),
-# and check_controller holds a file to each one it carries. Same format as FIELDS.
+# Controller constants added after the format (config.ControlConfig; sessions 15-32, the start-up pair 35):
+# every export since session 34 (35) carries them, a file written before lacks them and still loads (its
+# Policy has None there), and check_controller holds a file to each one it carries. Same format as FIELDS.
 OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "swing_lead": ((), "f"),  # phase at which the swing foot's horizontal travel ends (1.0: the paper's ellipse)
     "landing_on_plane": ((), "b"),  # the landing height follows the estimated support plane
     "step_feedforward_speed": (ZERO_OR_ONE, "f"),  # m/s: the step length gets (v_x^d - this) / gait_frequency
     "lateral_feedforward": (ZERO_OR_ONE, "f"),  # s: y' gets this times the mirrored v_y^d
+    "startup_seconds": ((), "f"),  # s: the leg length blends from the standing one over this (0: off)
+    "startup_toe_z": ((), "f"),  # m: the standing pose's toe height below the hip it blends from
 }
 _FORMAT = {**FIELDS, **OPTIONAL_FIELDS}  # every field a file may hold: (shape, dtype kind)
 _SHA256 = re.compile(r"[0-9a-f]{64}")
@@ -107,6 +109,8 @@ class Policy:
     landing_on_plane: np.ndarray | None = None
     step_feedforward_speed: np.ndarray | None = None
     lateral_feedforward: np.ndarray | None = None
+    startup_seconds: np.ndarray | None = None
+    startup_toe_z: np.ndarray | None = None
 
     def act(self, obs) -> np.ndarray:
         """Policy output ``M @ ((obs - obs_mean) / obs_std)`` for obs of shape (12,) or (N, 12)."""
@@ -251,6 +255,8 @@ def controller_fields(ctrl, offset) -> dict:
         "landing_on_plane": np.bool_(c.landing_on_plane),
         "step_feedforward_speed": _zero_or_one(c.step_feedforward_speed),
         "lateral_feedforward": _zero_or_one(c.lateral_feedforward),
+        "startup_seconds": np.float32(c.startup_seconds),
+        "startup_toe_z": np.float32(c.startup_toe_z),
     }
 
 

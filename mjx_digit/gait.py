@@ -29,6 +29,7 @@ class GaitState(NamedTuple):
     plane_acc: object  # (2,) running estimate from the current stance foot
     start: object  # (3,) lift-off point of the swing toe (left-equivalent)
     vel: object  # (3,) filtered torso velocity in the heading frame
+    time: object  # () s since the start of walking (control steps times control_dt; startup_offset)
 
 
 class JointCommand(NamedTuple):
@@ -101,6 +102,7 @@ def init_gait(robot: RobotState, xp) -> GaitState:
         plane_acc=xp.zeros(2),
         start=robot.toe[0],
         vel=robot.vel,
+        time=xp.asarray(0.0),
     )
 
 
@@ -153,6 +155,7 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
         plane_acc=xp.where(reset, _pick(robot.foot_rp, gs.swing), plane_acc),
         start=xp.where(reset, start_new, gs.start),
         vel=vel,
+        time=gs.time + cfg.control_dt,
     )
 
 
@@ -187,6 +190,8 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     side = _side(gs.swing, xp)  # S_f of the paper is -side
     # the components (Python floats on NumPy: kinematics.components) of the scalars the chains read
     rpy, plane, a = kinematics.components(robot.rpy), kinematics.components(gs.plane), kinematics.components(action)
+    if cfg.startup_seconds > 0:  # the leg length from the standing one to the walking one (z' shifted)
+        a = (*a[:4], a[4] + startup_offset(gs.time, cfg, xp))
     psi_m = rpy[0] * side  # mirrored roll and support-plane roll
     gamma_m = plane[0] * side
 
@@ -215,6 +220,13 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     kp, kd = _pick(xp.asarray(tables["kp"]), gs.swing), _pick(xp.asarray(tables["kd"]), gs.swing)
     stance = _pick(xp.asarray(tables["stance"]), gs.swing)
     return JointCommand(q_target=q_target, kp=kp, kd=kd, stance=xp.asarray(stance, dtype=q_target.dtype))
+
+
+def startup_offset(time, cfg: ControlConfig, xp):
+    """The start-up shift of the leg length (added to z'), `time` s after walking began: from
+    startup_toe_z - nominal_toe z at 0 linearly to 0 at startup_seconds (> 0), 0 after it."""
+    left = xp.maximum(1.0 - time / cfg.startup_seconds, 0.0)
+    return (cfg.startup_toe_z - cfg.nominal_toe[2]) * left
 
 
 def lateral_command(gs: GaitState, command, xp):

@@ -93,7 +93,8 @@ def test_a_file_is_held_to_the_later_controller_constants_it_carries_and_an_olde
     export.check_controller(str(path), pol, ctrl)
     for change, field in ((dict(swing_lead=0.8), "swing_lead"), (dict(landing_on_plane=False), "landing_on_plane"),
                           (dict(step_feedforward_speed=None), "step_feedforward_speed"),
-                          (dict(lateral_feedforward=0.25), "lateral_feedforward")):
+                          (dict(lateral_feedforward=0.25), "lateral_feedforward"),
+                          (dict(startup_seconds=0.5), "startup_seconds"), (dict(startup_toe_z=-0.92), "startup_toe_z")):
         with pytest.raises(PolicyFileError, match=f"{field} = .* differs from this controller's"):
             export.check_controller(str(path), pol, dataclasses.replace(ctrl, **change))
     old = tmp_path / "old.npz"
