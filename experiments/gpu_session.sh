@@ -86,7 +86,8 @@ case "$stage" in
     fi
     # RUN = TASK[+dense][+rand|+fixed][+wide][+bigstep][+init][@SEED]: +dense trains the dense 5x12 matrix (train --dense), +fixed
     # without dynamics randomisation (train --no-randomize), +rand with it (the default; kept for the names of
-    # session 12's runs), +wide on our wider terrain set (train --terrain-set wide; evaluated on both sets),
+    # session 12's runs), +wide on our wider terrain set (train --terrain-set wide; evaluated on both sets), +tall
+    # (stair) on the set weighted to tall risers (train --terrain-set tall; evaluated on the paper's set),
     # +bigstep (command) bounds each change of v_x^d by ${BIG_STEP:-0.5} m/s, the first from rest included
     # (train --command-step; the default 0.2 never shows the step from standing to 0.5 m/s),
     # +init starts from the committed experiments/policies/TASK.npz (or INIT=FILE; train --init) instead of the hand-tuned
@@ -94,7 +95,7 @@ case "$stage" in
     # +pushy pushes every training episode (${PUSH_P:-1.0}) with ${PUSH_FORCE:-50,150} N (train --randomization;
     # PUSH_WINDOW=LO,HI: when, s), +inplace (command) walks ${IN_PLACE:-0.25} of the rollouts in place all
     # episode (train --in-place-share);
-    # named TASK[_dense][_rand|_fixed][_wide][_bigstep][_init][_long][_anchor][_pushy][_inplace][_seedSEED]
+    # named TASK[_dense][_rand|_fixed][_wide][_tall][_bigstep][_init][_long][_anchor][_pushy][_inplace][_seedSEED]
     base_of() { echo "${1%@*}"; }
     task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
     name_of() { b=$(base_of "$1"); n="${b%%+*}"
@@ -102,6 +103,7 @@ case "$stage" in
                 case "$b" in *+rand*) n="${n}_rand" ;; esac
                 case "$b" in *+fixed*) n="${n}_fixed" ;; esac
                 case "$b" in *+wide*) n="${n}_wide" ;; esac
+                case "$b" in *+tall*) n="${n}_tall" ;; esac
                 case "$b" in *+bigstep*) n="${n}_bigstep" ;; esac
                 case "$b" in *+init*) n="${n}_init" ;; esac
                 case "$b" in *+long*) n="${n}_long" ;; esac
@@ -111,7 +113,7 @@ case "$stage" in
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
-    wide_of() { case "$1" in *+wide*) echo --terrain-set wide ;; esac; }
+    wide_of() { case "$1" in *+wide*) echo --terrain-set wide ;; *+tall*) echo --terrain-set tall ;; esac; }
     step_of() { case "$1" in *+bigstep*) echo --command-step "${BIG_STEP:-0.5}" ;; esac; }
     long_of() { case "$1" in *+long*) echo --episode-seconds "${LONG_SECONDS:-12}" ;; esac; }
     anchor_of() { case "$1" in *+anchor*) echo --anchor-decay "${ANCHOR:-0.03}" ;; esac; }

@@ -75,8 +75,13 @@ TRAIN_STAIRS = ((0.3, 0.05), (0.4, 0.085), (0.5, 0.1))  # (step length, step hei
 # zero-shot result of the paper's set (BENCHMARKS.md).
 TRAIN_SLOPES_WIDE_DEG = TRAIN_SLOPES_DEG + (-22.0, -18.0, 18.0, 22.0, 25.0)
 TRAIN_STAIRS_WIDE = TRAIN_STAIRS + ((0.5, 0.125), (0.55, 0.15), (0.5, -0.1), (0.55, -0.15))
-DISTRIBUTIONS = ("slope", "stair", "command", "slope-wide", "stair-wide")
-TERRAIN_SETS = ("paper", "wide")  # which training set of a task (training_distribution)
+# The stairs weighted to tall risers (issue 15's 15 cm climb): in the wide set 15 cm up is one draw in seven
+# and ARS's updates followed the other six (BENCHMARKS.md "pi_command retrained at 2.5 Hz", the stair half);
+# here three of ten are 15 cm up, on treads from 0.4 to 0.55 m, and the paper's three stay in.
+TRAIN_STAIRS_TALL = TRAIN_STAIRS + ((0.5, 0.125), (0.4, 0.15), (0.45, 0.15), (0.55, 0.15), (0.5, -0.1),
+                                    (0.4, -0.15), (0.55, -0.15))
+DISTRIBUTIONS = ("slope", "stair", "command", "slope-wide", "stair-wide", "stair-tall")
+TERRAIN_SETS = ("paper", "wide", "tall")  # which training set of a task (training_distribution); tall: stair only
 
 FLOOR_GEOM = "floor"
 
@@ -300,15 +305,16 @@ def parse_spec(spec: str, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
 def sample(key: jax.Array, distribution: str, n: int, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
     """A batch of n terrains drawn uniformly from a training set of the paper (Section IV-B, sets of
     Section V-A): `slope` (angles TRAIN_SLOPES_DEG), `stair` (TRAIN_STAIRS) or `command` (flat ground),
-    or one of our wider sets `slope-wide` (TRAIN_SLOPES_WIDE_DEG), `stair-wide` (TRAIN_STAIRS_WIDE).
-    jit-able with `distribution` and `n` static; raises ValueError for an unknown distribution."""
+    or one of our wider sets `slope-wide` (TRAIN_SLOPES_WIDE_DEG), `stair-wide` (TRAIN_STAIRS_WIDE),
+    `stair-tall` (TRAIN_STAIRS_TALL). jit-able with `distribution` and `n` static; raises ValueError for an unknown distribution."""
     if distribution == "command":
         return jax.tree_util.tree_map(jnp.asarray, _pack(FLAT, np.zeros((n, 0)), cfg))
     if distribution in ("slope", "slope-wide"):
         family = SLOPE
         table = np.asarray(TRAIN_SLOPES_WIDE_DEG if distribution == "slope-wide" else TRAIN_SLOPES_DEG)[:, None]
-    elif distribution in ("stair", "stair-wide"):
-        family, table = STAIRS, np.asarray(TRAIN_STAIRS_WIDE if distribution == "stair-wide" else TRAIN_STAIRS)
+    elif distribution in ("stair", "stair-wide", "stair-tall"):
+        family = STAIRS
+        table = np.asarray({"stair-wide": TRAIN_STAIRS_WIDE, "stair-tall": TRAIN_STAIRS_TALL}.get(distribution, TRAIN_STAIRS))
     else:
         raise ValueError(f"unknown training distribution {distribution!r} (expected one of {DISTRIBUTIONS})")
     template = _pack(family, np.zeros((n, table.shape[1])), cfg)
@@ -327,12 +333,14 @@ def training_distribution(task: str, terrain_set: str = "paper") -> str:
         raise ValueError(f"unknown task {task!r} (expected slope, stair or command)")
     if terrain_set == "wide" and task == "command":
         raise ValueError("the command task trains on flat ground: it has no wide terrain set")
-    return task if terrain_set == "paper" else f"{task}-wide"
+    if terrain_set == "tall" and task != "stair":
+        raise ValueError(f"the tall terrain set is the stair task's (tall risers); {task} has none")
+    return task if terrain_set == "paper" else f"{task}-{terrain_set}"
 
 
 def from_spec(spec: str, key: jax.Array, n: int, cfg: TerrainConfig = TerrainConfig()) -> Terrain:
     """A batch of n terrains for a spec: n copies of `parse_spec(spec)`, or n draws from the training
-    distribution for `train:slope|stair|command|slope-wide|stair-wide`. Raises ValueError for a malformed spec."""
+    distribution for `train:slope|stair|command|slope-wide|stair-wide|stair-tall`. Raises ValueError for a malformed spec."""
     name, _, body = spec.strip().partition(":")
     if name.strip() == "train":
         return sample(key, body.strip(), n, cfg)

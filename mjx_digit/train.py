@@ -24,7 +24,7 @@ from typing import Any, Callable, Mapping, Sequence, TextIO
 import jax
 import numpy as np
 
-from mjx_digit import ars, cli_args, runlog
+from mjx_digit import ars, cli_args, runlog, terrain
 from mjx_digit.config import ALGOS, BASELINE_PRESETS, PRESETS, ARSConfig, EnvConfig, RandomizationConfig
 from mjx_digit.policy import TASKS, offset_with_bias
 EXPORT_KEYS = ("model_sha256", "export_fields")  # what make_task's extra_info must carry
@@ -272,9 +272,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--ground", choices=("flat", "hfield", "boxes"),
                         help="the ground the terrains are made of (default: the task's: command a plane, "
                              "slope and stair the box ground; see mjx_digit/ground.py)")
-    parser.add_argument("--terrain-set", choices=("paper", "wide"), default="paper",
-                        help="the training terrains of slope and stair: the paper's sets (default) or our wider "
-                             "ones (slopes to -22 / +25 deg, risers to 15 cm up and down; terrain.py)")
+    parser.add_argument("--terrain-set", choices=terrain.TERRAIN_SETS, default="paper",
+                        help="the training terrains of slope and stair: the paper's sets (default), our wider "
+                             "ones (slopes to -22 / +25 deg, risers to 15 cm up and down) or, for stair, the set "
+                             "weighted to tall risers (tall; terrain.py)")
     parser.add_argument("--command-step", type=cli_args.positive, metavar="M/S",
                         help="command task: the bound on each change of v_x^d, the first one from rest included "
                              "(default config.EnvConfig.command_dvx, 0.2; 0.5 trains the step from standing to "

@@ -249,6 +249,20 @@ def test_wide_sets_hold_the_paper_sets_and_the_paper_limits():
         T.training_distribution("slope", "steep")
 
 
+def test_tall_stair_set_weights_the_15_cm_climb_and_keeps_the_paper_set():
+    st = T.sample(jax.random.PRNGKey(1), T.training_distribution("stair", "tall"), 2000)
+    pairs = [(round(float(a), 3), round(float(b), 3)) for a, b in np.asarray(st.params[:, 1:3])]
+    assert set(pairs) == set(T.TRAIN_STAIRS_TALL) and set(T.TRAIN_STAIRS) < set(pairs)
+    share_15_up = np.mean([h >= 0.15 - 1e-6 for _, h in pairs])
+    assert 0.25 < share_15_up < 0.35  # three of ten draws, where the wide set has one of seven
+    assert any(h <= -0.15 + 1e-6 for _, h in pairs)  # and 15 cm down stays in
+    for length, rise in T.TRAIN_STAIRS_TALL:
+        assert ground.representable(T.parse_spec(f"stairs:{length},{rise}"))
+    for task in ("slope", "command"):
+        with pytest.raises(ValueError, match="tall terrain set is the stair task's"):
+            T.training_distribution(task, "tall")
+
+
 def test_parse_spec_valid_forms():
     x0 = CFG.flat_landing
     assert int(T.parse_spec("flat").family) == T.FLAT
