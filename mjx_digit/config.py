@@ -254,16 +254,18 @@ class ControlConfig:
 # Native, 16 x 20 s a point: +25 deg 0/32 -> 31/32, limits +22.0 / -25.3 -> +27.7 / -28.6 deg, every single
 # dynamics shift 16/16, bands, pushes and the gate unchanged, at 8-12 % more cost of transport and slower
 # tracking (BENCHMARKS.md "Slope step frequency"). The stairs already step at 2.5 Hz. The command task stays
-# at 2.0: at 2.5 it tracked commands worse (tried and reverted, same section). Retrained at 2.5 Hz (session 33)
+# at 2.0 at first: at 2.5 it tracked commands worse (tried and reverted, same section). Retrained at 2.5 Hz (session 33)
 # it recovered in-place side pushes at every phase and the 0.5 m/s step from standing, but walked backwards and
 # fell when 10 % heavier with 10 % weaker motors (BENCHMARKS.md "pi_command retrained at 2.5 Hz"; not kept).
-# The command task starts from standing with the start-up blend (startup_seconds 0.5, one step at 2 Hz; session
-# 35, its matrix carried over): 0.5 m/s from standing 102 -> 121 of 128, 15 % heavier with 15 % weaker motors
-# 0 -> 16 of 16 (native; BENCHMARKS.md "Starting from standing"). The terrain tasks keep the immediate drop
-# to the walking leg length until their folders are measured with it.
+# The command task starts from standing with the start-up blend (session 35; BENCHMARKS.md "Starting from
+# standing"): with it the session-33 candidate's only failure, its first step when heavy with weak motors
+# (mass 1.1 / strength 0.9: 0.19 -> 1.00 of 16), is gone, so since session 36 the command task steps at 2.5 Hz
+# with that candidate and a start-up of 0.4 s (one step at 2.5 Hz; BENCHMARKS.md "pi_command at 2.5 Hz with
+# the start-up, adopted"). The terrain tasks keep the immediate drop to the walking leg length until their
+# folders are measured with it.
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
-                "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.5},
+                "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 

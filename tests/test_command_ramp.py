@@ -69,12 +69,14 @@ def test_native_episode_follows_the_ramp():
 
 def test_the_robot_controllers_rate_limit_walks_a_step_from_standing():
     """A 0.5 m/s command from standing, through the robot controller's limits (deploy.Controller's clip and
-    rate limit, evaluate --robot-limits): every episode walks (without them 4 of 16 episodes of the
-    committed pi_command run backwards and fall within 3.5 s: BENCHMARKS.md). MJX has no such limits."""
+    rate limit, evaluate --robot-limits): every episode walks. (They were added when 4 of 16 episodes of the
+    2.0 Hz pi_command ran backwards and fell within 3.5 s without them: BENCHMARKS.md. The 2.5 Hz one with
+    the start-up walks this step without them too, so the limits must not cost it: within 10 % of the
+    same episodes' distance without them.) MJX has no such limits."""
     res = evaluation.run(POLICY, [evaluation.Scenario(speed=0.5)], 8, 12.0, backend="mujoco", workers=2, robot_limits=True)
     assert (res.episodes["success"] == 1).all()
     assert (res.episodes["distance_m"] > 4.0).all(), res.episodes["distance_m"]
     free = evaluation.run(POLICY, [evaluation.Scenario(speed=0.5)], 8, 12.0, backend="mujoco", workers=2)
-    assert not (free.episodes["distance_m"] > 4.0).all()  # the same episodes without the limits: one falls (seed 0)
+    assert res.episodes["distance_m"].mean() > 0.9 * free.episodes["distance_m"].mean()
     with pytest.raises(evaluation.EvaluationError, match="robot_limits"):
         evaluation.run(POLICY, [evaluation.Scenario(speed=0.5)], 1, 1.0, backend="mjx", robot_limits=True)
