@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import json
 import math
 import os
 import pathlib
 import sys
 
-from mjx_digit import cli_args, runlog
+from mjx_digit import cli_args, export, runlog
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "experiments" / "policies"
@@ -28,9 +27,7 @@ POLICY = {task: str(POLICIES / f"{task}.npz") for task in ("slope", "stair", "co
 EXIT_BAD_INPUT = 2
 
 
-def file_sha256(path) -> str:
-    """SHA-256 (hex) of a file's bytes."""
-    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+file_sha256 = export.file_sha256  # SHA-256 (hex) of a file's bytes
 
 
 def policy_sha256s(tasks) -> dict[str, str]:

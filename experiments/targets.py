@@ -89,11 +89,12 @@ def measure(args) -> dict:
 
 # ---------------------------------------------------------------------------------------------- assemble
 
-def _stale(recorded: str | None, task: str, target: str, folder: str, rerun: str) -> dict | None:
+def _stale(committed: dict, recorded: str | None, task: str, target: str, folder: str, rerun: str) -> dict | None:
     """The row of `task`'s `target` (met None) when `folder` measured it with another policy file than the
-    committed one: `recorded`, the SHA-256 the folder records for it, differs from the committed file's, or
-    is None (none recorded). None when the folder measured the committed file."""
-    if recorded == common.file_sha256(common.POLICY[task]):
+    committed one: `recorded`, the SHA-256 the folder records for it, differs from the committed file's
+    (`committed[task]`, common.policy_sha256s), or is None (none recorded). None when the folder measured
+    the committed file."""
+    if recorded == committed[task]:
         return None
     why = f"measured with another policy file (sha256 {recorded[:8]}...)" if recorded else "no policy hash recorded"
     return {"policy": f"pi_{task}", "target": target, "measured": f"stale: {why}; rerun `{rerun}`", "met": None,
@@ -132,6 +133,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
     cot, cf = common.load_results(root, "cot")
     rob, rf = common.load_results(root, "robustness")
     out = []
+    committed = common.policy_sha256s(TASKS)  # each committed file read once, not once per row
 
     at, af = common.load_results(root, "at_target")
 
@@ -140,7 +142,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         target value itself (`goal`), its pooled count over several seeds is shown beside it (or that it is
         stale: measured with another policy file)."""
         value, status = _limit(limits, policy, kind)
-        if status != "not measured" and (stale := _stale(limits["policies"][policy].get("sha256"), policy, target,
+        if status != "not measured" and (stale := _stale(committed, limits["policies"][policy].get("sha256"), policy, target,
                                                           lf, "python experiments/limits.py")):
             out.append(stale)
             return
@@ -148,7 +150,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
         text, source = _fmt_limit(value, status, unit), f"{lf}/" if lf else "limits/ (missing)"
         e = _at_target(at, policy, kind, goal)
         if e is not None:
-            old = _stale(e.get("sha256"), policy, target, af, "python experiments/at_target.py")
+            old = _stale(committed, e.get("sha256"), policy, target, af, "python experiments/at_target.py")
             text += f"; at {goal:g} {unit}: " + (old["measured"] if old else f"{e['ok']} of {e['episodes']} ("
                                                  f"{e['rate']:.3f} +- {e['stderr']:.3f}, {len(e['per_seed'])} seeds)")
             source += f", {af}/"
@@ -162,7 +164,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
                         "met": None, "source": "cot/ (missing)"})
             continue
         target = f"{group}s, never trained on (each variant >= 80 %)"
-        if stale := _stale(cot.get("policy_sha256", {}).get("slope"), "slope", target, cf,
+        if stale := _stale(committed, cot.get("policy_sha256", {}).get("slope"), "slope", target, cf,
                            "python experiments/sweeps.py cot"):
             out.append(stale)
             continue
@@ -189,7 +191,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
             out.append({"policy": f"pi_{task}", "target": "recovers from 120 N, 0.1 s pushes, side and front, in place",
                         "measured": "not measured", "met": None, "source": "targets/ (run targets.py)"})
             continue
-        stale = [_stale(measured.get("policy_sha256", {}).get(task), task, t, NAME, "python experiments/targets.py")
+        stale = [_stale(committed, measured.get("policy_sha256", {}).get(task), task, t, NAME, "python experiments/targets.py")
                  for t in ("torso in all bands >= 95 % of live steps (training set)",
                            "recovers from 120 N, 0.1 s pushes, side and front, in place")]
         if stale[0]:
@@ -219,7 +221,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
             out.append({"policy": f"pi_{task}", "target": target, "measured": "not measured", "met": None,
                         "source": "push_phase/ (run pushes.py phase)"})
             continue
-        if stale := _stale(res.get("sha256"), task, target, phf, "python experiments/pushes.py phase"):
+        if stale := _stale(committed, res.get("sha256"), task, target, phf, "python experiments/pushes.py phase"):
             out.append(stale)
             continue
         parts = [f"{names.get(d % 360, f'{d:g} deg')} {v:.2f} (worst {w:.2f} at {t:g} s)"
@@ -238,7 +240,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
                         "source": "gate/ (missing)"})
             continue
         v = json.load(open(path))
-        if stale := _stale(v.get("policy_sha256"), task, target, "gate",
+        if stale := _stale(committed, v.get("policy_sha256"), task, target, "gate",
                            f"python -m mjx_digit.gate POLICY --out gate/{task}.json"):
             out.append(stale)
             continue
@@ -254,7 +256,7 @@ def rows(root: pathlib.Path, measured: dict | None) -> list[dict]:
             out.append({"policy": f"pi_{task}", "target": "walks under mass +-15 %, friction 0.5-1.2, +5 ms delay",
                         "measured": "not measured", "met": None, "source": "robustness/ (missing)"})
             continue
-        if stale := _stale(rob.get("policy_sha256", {}).get(task), task,
+        if stale := _stale(committed, rob.get("policy_sha256", {}).get(task), task,
                            "walks under mass +-15 %, friction 0.5-1.2, +5 ms delay", rf, "python experiments/robustness.py"):
             out.append(stale)
             continue

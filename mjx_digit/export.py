@@ -28,10 +28,16 @@ ASSET_DIR = pathlib.Path(__file__).parent / "assets"
 MODEL_XML = ASSET_DIR / "digit.xml"
 
 
+def file_sha256(path) -> str:
+    """SHA-256 (hex) of a file's bytes: the model's (model_sha256), a policy file's (the gate's and the
+    experiments' records of what they measured, recontrol's source)."""
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+
+
 def model_sha256() -> str:
     """Hash of the model file, stored in exported policies so they are not run on another robot (here,
     not in model.py, so that the robot side checks it without MuJoCo)."""
-    return hashlib.sha256(MODEL_XML.read_bytes()).hexdigest()
+    return file_sha256(MODEL_XML)
 
 
 ANY_LENGTH = None  # shape entry of FIELDS: a non-empty 1-D array of any length
@@ -294,7 +300,7 @@ def recontrol(src: str, dst: str, ctrl, reason: str) -> dict:
         raise PolicyFileError(f"recontrol: {src} already carries this controller's constants")
     config = json.loads(str(arrays["config"]))
     config.setdefault("controller_changes", []).append(
-        {"changes": changed, "reason": reason, "source_sha256": hashlib.sha256(pathlib.Path(src).read_bytes()).hexdigest()})
+        {"changes": changed, "reason": reason, "source_sha256": file_sha256(src)})
     export_policy(dst, M=arrays["M"], mask=arrays["mask"], obs_mean=arrays["obs_mean"], obs_std=arrays["obs_std"],
                   task=str(arrays["task"]), config_json=json.dumps(config), model_hash=str(arrays["model_sha256"]),
                   extras=fields)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -51,8 +50,7 @@ def check(policy_path: str, cfg: GateConfig = GateConfig(), seed: int = 0, worke
     if cfg.episodes < 1 or not 0 < cfg.seconds < math.inf or not 0 <= cfg.min_success <= 1 or not 0 <= cfg.max_gap <= 1:
         raise evaluation.EvaluationError(f"gate settings out of range: {cfg}")
     task = evaluation.load_policy(policy_path).task
-    with open(policy_path, "rb") as f:
-        sha256 = hashlib.sha256(f.read()).hexdigest()
+    sha256 = export.file_sha256(policy_path)
     scenario = evaluation.Scenario(terrain=terrain_of(task))
     per, wall = {}, {}
     for backend in BACKENDS:
