@@ -29,7 +29,7 @@ class Dynamics(NamedTuple):
 
     mass_scale: object  # (n_body,) times body_mass and body_inertia
     com_offset: object  # (n_body, 3) m, added to body_ipos
-    friction: object  # () sliding friction of the foot-ground contact pairs
+    friction: object  # () sliding friction of the foot-ground contact pairs, in both tangent directions
     strength: object  # (2, 6) times each leg motor's torque and torque limit
     damping_scale: object  # (n_dof,) times dof_damping
     delay_steps: object  # () int32, simulation steps the joint command arrives late
@@ -70,7 +70,10 @@ def sample(key, n: int, cfg: RandomizationConfig, n_body: int, n_dof: int, obs_s
 
 def apply(mx, dyn: Dynamics):
     """mjx.Model `mx` with one member's dynamics (the world body, index 0, keeps its zero mass)."""
-    friction = mx.pair_friction.at[:, 0].set(jnp.broadcast_to(dyn.friction, mx.pair_friction.shape[:1]))
+    # both sliding coefficients (the pairs are condim 3: columns 0 and 1 are the contact's two tangent
+    # directions; setting column 0 alone left the fore-aft one at the model's 1.0 until session 36)
+    f = jnp.broadcast_to(dyn.friction, mx.pair_friction.shape[:1])[:, None]
+    friction = mx.pair_friction.at[:, :2].set(jnp.broadcast_to(f, (mx.pair_friction.shape[0], 2)))
     solref = mx.pair_solref.at[:, 0].set(jnp.broadcast_to(dyn.contact_timeconst, mx.pair_solref.shape[:1]))
     return mx.tree_replace({
         "pair_solref": solref,
@@ -176,7 +179,7 @@ def apply_native(m, dyn: Dynamics):
     offset = np.asarray(dyn.com_offset, np.float64).copy()
     offset[0] = 0.0
     out.body_ipos[:] = m.body_ipos + offset
-    out.pair_friction[:, 0] = float(dyn.friction)
+    out.pair_friction[:, :2] = float(dyn.friction)  # both tangent directions (as apply)
     tc = float(dyn.contact_timeconst)
     # the Dynamics carries float32: the model's own time constant (the nominal draw) stays the float64 it is
     out.pair_solref[:, 0] = np.where(np.float32(m.pair_solref[:, 0]) == np.float32(tc), m.pair_solref[:, 0], tc)

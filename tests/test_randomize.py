@@ -43,8 +43,30 @@ def test_draws_stay_in_their_ranges_and_differ_per_member():
     one = jax.tree_util.tree_map(lambda x: x[3], dyn)
     mr = randomize.apply(mx, one)
     np.testing.assert_allclose(np.asarray(mr.body_mass), m.body_mass * one.mass_scale, rtol=1e-6)
-    np.testing.assert_allclose(np.asarray(mr.pair_friction[:, 0]), one.friction, rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(mr.pair_friction[:, :2]), one.friction, rtol=1e-6)  # both tangents
+    np.testing.assert_allclose(np.asarray(mr.pair_friction[:, 2:]), m.pair_friction[:, 2:], rtol=1e-6)
     np.testing.assert_allclose(np.asarray(mr.body_ipos[1:]), m.body_ipos[1:] + one.com_offset[1:], atol=1e-6)
+
+
+def test_a_friction_shift_acts_in_every_sliding_direction_of_the_feet():
+    """friction=0.5 natively: the standing robot's foot contacts get 0.5 in both tangent directions, fore-aft
+    as well as sideways (until session 36 only the first tangent, world y for a flat foot, was set, and the
+    fore-aft coefficient stayed the model's 1.0); torsional and rolling friction stay the model's."""
+    import mujoco
+
+    m = model.load_mj_model("flat")
+    dyn = randomize.from_spec("friction=0.5", m.nbody, m.nv, float(m.pair_friction[0, 0]), m.opt.timestep,
+                              E.OBS_SCALE_PRIOR, float(m.pair_solref[0, 0]))
+    ms = randomize.apply_native(m, dyn)
+    d = mujoco.MjData(ms)
+    mujoco.mj_resetDataKeyframe(ms, d, ms.key("stand").id)
+    d.qpos[2] -= 0.003  # feet just into the floor, so that the pairs make contacts
+    mujoco.mj_forward(ms, d)
+    assert d.ncon >= 2
+    fr = np.array([d.contact[i].friction for i in range(d.ncon)])
+    np.testing.assert_allclose(fr[:, :2], 0.5)
+    np.testing.assert_allclose(fr[:, 2:], np.broadcast_to(m.pair_friction[0, 2:], fr[:, 2:].shape))
+    np.testing.assert_allclose(m.pair_friction[:, :2], 1.0)  # the model itself is untouched
 
 
 def test_whole_robot_factors_scale_every_body_and_motor_alike_and_leave_the_default_draws_as_they_were():
