@@ -90,6 +90,7 @@ def run(args, argv) -> dict:
         policies[name] = entry
     doc = {"experiment": NAME, "quick": bool(args.quick), "episodes": episodes, "seconds": seconds, "seed": args.seed,
            "values": values, "backends": list(common.backends(args)), "policies": policies,
+           "friction_directions": FRICTION_DIRECTIONS,
            "command": ("python experiments/shift_sweep.py " + " ".join(argv)).strip()}
     common.write_json(out / "results.json", doc)
     common.write_csv(out / "results.csv", rows)
@@ -122,6 +123,11 @@ def _figure(doc, path) -> None:
     common.save_figure(fig, path)
 
 
+# what a friction value shifts (randomize.apply / apply_native): recorded in results.json, so that the report
+# can tell a run from before session 36, whose friction axis was the sideways coefficient alone
+FRICTION_DIRECTIONS = "both sliding directions"
+
+
 def report(results_root) -> str:
     doc, folder = common.load_results(results_root, NAME)
     if doc is None:
@@ -129,6 +135,10 @@ def report(results_root) -> str:
     lines = ["## Dynamics shifts: success against the size of the shift (issue 15, the paper's mask claim)", "",
              f"From `{folder}/` ({doc['episodes']} episodes of {doc['seconds']:g} s of each policy's training set per "
              "point). Success rate (mean distance, m):", ""]
+    if doc.get("friction_directions") != FRICTION_DIRECTIONS:  # a run from before session 36's fix
+        lines += ["Its friction axis was measured before the friction shift acted fore-aft (until session 36 only "
+                  "the feet's sideways coefficient took the value, the fore-aft one stayed 1.0: BENCHMARKS.md, "
+                  "\"The friction shift was half applied\"); rerun it for the shift in both directions.", ""]
     for key, vals in doc["values"].items():
         lines += [f"| {key} | " + " | ".join(f"{v:g}" for v in vals) + " |", "|---" * (len(vals) + 1) + "|"]
         for name, entry in doc["policies"].items():

@@ -30,6 +30,10 @@ def test_quick_sweep_of_two_policies_writes_the_points_and_the_report(tmp_path, 
     mod = experiment_script("shift_sweep")
     text = mod.report(tmp_path)
     assert "| masked (mujoco) |" in text and "| stair (mujoco) |" in text and "shift_sweep.png" in text
+    assert doc["friction_directions"] == mod.FRICTION_DIRECTIONS and "half applied" not in text
+    del doc["friction_directions"]  # a run from before the friction fix: its report says so
+    (out / "results.json").write_text(json.dumps(doc))
+    assert "half applied" in mod.report(tmp_path)
     assert mod.report(tmp_path / "nowhere") == ""
 
 
