@@ -113,7 +113,7 @@ case "$stage" in
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
-    wide_of() { case "$1" in *+wide*) echo --terrain-set wide ;; *+tall*) echo --terrain-set tall ;; esac; }
+    terrain_set_of() { case "$1" in *+wide*) echo --terrain-set wide ;; *+tall*) echo --terrain-set tall ;; esac; }
     step_of() { case "$1" in *+bigstep*) echo --command-step "${BIG_STEP:-0.5}" ;; esac; }
     long_of() { case "$1" in *+long*) echo --episode-seconds "${LONG_SECONDS:-12}" ;; esac; }
     anchor_of() { case "$1" in *+anchor*) echo --anchor-decay "${ANCHOR:-0.03}" ;; esac; }
@@ -151,7 +151,7 @@ case "$stage" in
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
-        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(wide_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
+        $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(terrain_set_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
         $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") $(extra_rand) --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done

@@ -72,9 +72,8 @@ def apply(mx, dyn: Dynamics):
     """mjx.Model `mx` with one member's dynamics (the world body, index 0, keeps its zero mass)."""
     # both sliding coefficients (the pairs are condim 3: columns 0 and 1 are the contact's two tangent
     # directions; setting column 0 alone left the fore-aft one at the model's 1.0 until session 36)
-    f = jnp.broadcast_to(dyn.friction, mx.pair_friction.shape[:1])[:, None]
-    friction = mx.pair_friction.at[:, :2].set(jnp.broadcast_to(f, (mx.pair_friction.shape[0], 2)))
-    solref = mx.pair_solref.at[:, 0].set(jnp.broadcast_to(dyn.contact_timeconst, mx.pair_solref.shape[:1]))
+    friction = mx.pair_friction.at[:, :2].set(dyn.friction)  # the member's scalar, broadcast over the pairs
+    solref = mx.pair_solref.at[:, 0].set(dyn.contact_timeconst)
     return mx.tree_replace({
         "pair_solref": solref,
         "body_mass": mx.body_mass * dyn.mass_scale,

@@ -80,6 +80,9 @@ TRAIN_STAIRS_WIDE = TRAIN_STAIRS + ((0.5, 0.125), (0.55, 0.15), (0.5, -0.1), (0.
 # here three of ten are 15 cm up, on treads from 0.4 to 0.55 m, and the paper's three stay in.
 TRAIN_STAIRS_TALL = TRAIN_STAIRS + ((0.5, 0.125), (0.4, 0.15), (0.45, 0.15), (0.55, 0.15), (0.5, -0.1),
                                     (0.4, -0.15), (0.55, -0.15))
+# every training distribution but the command task's flat ground: (family, table of its parameter rows)
+_TABLES = {"slope": (SLOPE, TRAIN_SLOPES_DEG), "stair": (STAIRS, TRAIN_STAIRS), "slope-wide": (SLOPE, TRAIN_SLOPES_WIDE_DEG),
+           "stair-wide": (STAIRS, TRAIN_STAIRS_WIDE), "stair-tall": (STAIRS, TRAIN_STAIRS_TALL)}
 DISTRIBUTIONS = ("slope", "stair", "command", "slope-wide", "stair-wide", "stair-tall")
 TERRAIN_SETS = ("paper", "wide", "tall")  # which training set of a task (training_distribution); tall: stair only
 
@@ -309,14 +312,10 @@ def sample(key: jax.Array, distribution: str, n: int, cfg: TerrainConfig = Terra
     `stair-tall` (TRAIN_STAIRS_TALL). jit-able with `distribution` and `n` static; raises ValueError for an unknown distribution."""
     if distribution == "command":
         return jax.tree_util.tree_map(jnp.asarray, _pack(FLAT, np.zeros((n, 0)), cfg))
-    if distribution in ("slope", "slope-wide"):
-        family = SLOPE
-        table = np.asarray(TRAIN_SLOPES_WIDE_DEG if distribution == "slope-wide" else TRAIN_SLOPES_DEG)[:, None]
-    elif distribution in ("stair", "stair-wide", "stair-tall"):
-        family = STAIRS
-        table = np.asarray({"stair-wide": TRAIN_STAIRS_WIDE, "stair-tall": TRAIN_STAIRS_TALL}.get(distribution, TRAIN_STAIRS))
-    else:
+    if distribution not in _TABLES:
         raise ValueError(f"unknown training distribution {distribution!r} (expected one of {DISTRIBUTIONS})")
+    family, rows = _TABLES[distribution]
+    table = np.asarray(rows).reshape(len(rows), -1)  # slopes: one parameter per row
     template = _pack(family, np.zeros((n, table.shape[1])), cfg)
     choice = jax.random.randint(key, (n,), 0, table.shape[0])
     values = jnp.asarray(table, jnp.float32)[choice]
@@ -331,11 +330,10 @@ def training_distribution(task: str, terrain_set: str = "paper") -> str:
         raise ValueError(f"unknown terrain set {terrain_set!r} (expected one of {', '.join(TERRAIN_SETS)})")
     if task not in ("slope", "stair", "command"):
         raise ValueError(f"unknown task {task!r} (expected slope, stair or command)")
-    if terrain_set == "wide" and task == "command":
-        raise ValueError("the command task trains on flat ground: it has no wide terrain set")
-    if terrain_set == "tall" and task != "stair":
-        raise ValueError(f"the tall terrain set is the stair task's (tall risers); {task} has none")
-    return task if terrain_set == "paper" else f"{task}-{terrain_set}"
+    distribution = task if terrain_set == "paper" else f"{task}-{terrain_set}"
+    if distribution not in DISTRIBUTIONS:  # command has flat ground only; tall is the stair task's
+        raise ValueError(f"the {task} task has no {terrain_set} terrain set (wide: slope and stair; tall: stair)")
+    return distribution
 
 
 def from_spec(spec: str, key: jax.Array, n: int, cfg: TerrainConfig = TerrainConfig()) -> Terrain:

@@ -259,7 +259,7 @@ def test_tall_stair_set_weights_the_15_cm_climb_and_keeps_the_paper_set():
     for length, rise in T.TRAIN_STAIRS_TALL:
         assert ground.representable(T.parse_spec(f"stairs:{length},{rise}"))
     for task in ("slope", "command"):
-        with pytest.raises(ValueError, match="tall terrain set is the stair task's"):
+        with pytest.raises(ValueError, match=f"the {task} task has no tall terrain set"):
             T.training_distribution(task, "tall")
 
 
