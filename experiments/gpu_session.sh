@@ -94,8 +94,9 @@ case "$stage" in
     # start; +anchor pulls each update back towards the start by ${ANCHOR:-0.03} (train --anchor-decay);
     # +pushy pushes every training episode (${PUSH_P:-1.0}) with ${PUSH_FORCE:-50,150} N (train --randomization;
     # PUSH_WINDOW=LO,HI: when, s), +inplace (command) walks ${IN_PLACE:-0.25} of the rollouts in place all
-    # episode (train --in-place-share);
-    # named TASK[_dense][_rand|_fixed][_wide][_tall][_bigstep][_init][_long][_anchor][_pushy][_inplace][_seedSEED]
+    # episode (train --in-place-share), +capped (slope, stair) pays progress only up to ${CAP_SPEED:-0.25} m/s
+    # (train --progress-cap-speed; the default 0.4 pays pi_slope to walk faster than its 0.2 m/s command);
+    # named TASK[_dense][_rand|_fixed][_wide][_tall][_bigstep][_init][_long][_anchor][_pushy][_inplace][_capped][_seedSEED]
     base_of() { echo "${1%@*}"; }
     task_of() { b=$(base_of "$1"); echo "${b%%+*}"; }
     name_of() { b=$(base_of "$1"); n="${b%%+*}"
@@ -110,6 +111,7 @@ case "$stage" in
                 case "$b" in *+anchor*) n="${n}_anchor" ;; esac
                 case "$b" in *+pushy*) n="${n}_pushy" ;; esac
                 case "$b" in *+inplace*) n="${n}_inplace" ;; esac
+                case "$b" in *+capped*) n="${n}_capped" ;; esac
                 case "$1" in *@*) echo "${n}_seed${1#*@}" ;; *) echo "$n" ;; esac; }
     seed_of() { case "$1" in *@*) echo "${1#*@}" ;; *) echo 0 ;; esac; }
     dense_of() { case "$1" in *+dense*) echo --dense ;; esac; }
@@ -121,6 +123,7 @@ case "$stage" in
                                               --randomization "push_force=${PUSH_FORCE:-50,150}" \
                                               $([ -n "${PUSH_WINDOW:-}" ] && echo --randomization "push_window=$PUSH_WINDOW") ;; esac; }
     inplace_of() { case "$1" in *+inplace*) echo --in-place-share "${IN_PLACE:-0.25}" ;; esac; }
+    capped_of() { case "$1" in *+capped*) echo --progress-cap-speed "${CAP_SPEED:-0.25}" ;; esac; }
     init_of() { case "$1" in *+init*) echo --init "${INIT:-experiments/policies/$(task_of "$1").npz}" ;; esac; }
     # RANDOMIZATION="FIELD=VALUE ...": more train --randomization overrides, for every run
     extra_rand() { for item in ${RANDOMIZATION:-}; do echo --randomization "$item"; done; }
@@ -152,7 +155,7 @@ case "$stage" in
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
         --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(terrain_set_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
-        $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") $(extra_rand) --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
+        $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") $(capped_of "$spec") $(extra_rand) --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &
     done
     while [ -n "$(jobs -r)" ]; do

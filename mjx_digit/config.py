@@ -7,6 +7,7 @@ and is saved with a run as JSON (`dataclasses.asdict`).
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 # Joint names of the model (model.py builds its index tables from them; the controller's arrays follow them).
@@ -202,6 +203,14 @@ class ControlConfig:
     # 8 x 20 s, flat). It is zero at the training speed: training is unchanged. None: off (pi_command learns
     # its step length from v_x^d, with l0 = 0).
     step_feedforward_speed: float | None = None
+    # Gain of that feed-forward on v_x^d (session 37): the step length gets (gain v_x^d - speed) / step_frequency.
+    # 1.0 (stair): zero at the training speed, as above. pi_slope's matrix walks faster than it is told, 1.25
+    # times its command on flat ground (native, 16 x 20 s: -0.01 m/s at 0, 0.24 at 0.2), and on the -13 deg
+    # descent at friction 0.5 that overspeed is how it falls (traced: the speed creeps to 0.31-0.37 m/s, a
+    # long fast step lands skidding and never sticks; 0 of 16 walk at 0.2, 16 of 16 when told 0.1). 1.25
+    # cancels the overspeed (2 cm longer steps at 0.2 m/s, each 1 cm of step length about 2.5 cm/s slower
+    # at 2.5 Hz) and leaves walking in place as it was (zero at v_x^d = 0); BENCHMARKS.md "pi_slope's overspeed".
+    step_feedforward_gain: float = 1.0
     # Lateral feed-forward (policy.act): where set (the command task), y' gets this times the mirrored v_y^d
     # (left-equivalent: the swing foot lands further towards the commanded side on either leg), in s (m of
     # y' per m/s). 0.25 = 1 / (2 f): the foot lands half a step's sideways travel ahead, chosen from that
@@ -231,6 +240,8 @@ class ControlConfig:
     def __post_init__(self) -> None:
         if not 0.0 < self.swing_lead <= 1.0:
             raise ValueError(f"ControlConfig.swing_lead must be a phase in (0, 1], got {self.swing_lead!r}")
+        if not (math.isfinite(self.step_feedforward_gain) and self.step_feedforward_gain > 0.0):
+            raise ValueError(f"ControlConfig.step_feedforward_gain must be a positive number, got {self.step_feedforward_gain!r}")
         if not self.startup_seconds >= 0.0:
             raise ValueError(f"ControlConfig.startup_seconds must be >= 0, got {self.startup_seconds!r}")
 
@@ -264,7 +275,8 @@ class ControlConfig:
 # the start-up, adopted"). The terrain tasks keep the immediate drop to the walking leg length until their
 # folders are measured with it.
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
-TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "landing_on_plane": True},
+TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.25,
+                          "landing_on_plane": True},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 

@@ -464,7 +464,8 @@ def export_fields(env: Env, offset) -> dict:
 
 def make_task(task: str, preset: str = "full", episode_seconds: float | None = None, ground: str = "",
               randomization: RandomizationConfig = RandomizationConfig(), terrain_set: str = "paper",
-              command_step: float | None = None, in_place_share: float | None = None):
+              command_step: float | None = None, in_place_share: float | None = None,
+              progress_cap_speed: float | None = None):
     """(rollout_fn, M0, mask, extra_info) of a training task for the ARS trainer (train.py).
     episode_seconds: None takes the preset's, else EnvConfig's; ground: model.GROUNDS, "" the task's;
     randomization: the dynamics randomisation of the rollouts (randomize.py; off by default);
@@ -472,7 +473,8 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
     command_step: the command task's bound on a change of v_x^d (m/s; the first one from rest included),
     None EnvConfig.command_dvx: 0.5 lets training see the step from standing to the range's top;
     in_place_share: the command task's share of rollouts walking in place all episode (None:
-    EnvConfig.command_in_place_share, 0)."""
+    EnvConfig.command_in_place_share, 0); progress_cap_speed: the terrain tasks' speed above which progress
+    earns no more reward (m/s; None: EnvConfig.progress_cap_speed, 0.4, twice their 0.2 m/s command)."""
     policy.check_task(task)
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {', '.join(sorted(PRESETS))}")
@@ -494,6 +496,13 @@ def make_task(task: str, preset: str = "full", episode_seconds: float | None = N
         if not 0.0 <= in_place_share <= 1.0:
             raise ValueError(f"in_place_share must be a share in [0, 1], got {in_place_share}")
         env_cfg = dataclasses.replace(env_cfg, command_in_place_share=float(in_place_share))
+    if progress_cap_speed is not None:
+        if task == "command":
+            raise ValueError("progress_cap_speed caps the terrain tasks' progress reward; the command task's reward "
+                             "tracks its commanded velocity instead")
+        if not (math.isfinite(progress_cap_speed) and progress_cap_speed > 0):
+            raise ValueError(f"progress_cap_speed must be a finite speed > 0 m/s, got {progress_cap_speed}")
+        env_cfg = dataclasses.replace(env_cfg, progress_cap_speed=float(progress_cap_speed))
     env = Env(task, env=env_cfg, ground=ground, randomization=randomization, terrain_set=terrain_set)
     if env.ground == "flat" and task != "command":
         raise ValueError(f"the {task} task's terrains need a ground that carries them (hfield or boxes), not a plane")

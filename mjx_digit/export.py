@@ -74,7 +74,8 @@ ZERO_OR_ONE = "0|1"  # shape entry of OPTIONAL_FIELDS: a 1-D array of length 0 (
 OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "swing_lead": ((), "f"),  # phase at which the swing foot's horizontal travel ends (1.0: the paper's ellipse)
     "landing_on_plane": ((), "b"),  # the landing height follows the estimated support plane
-    "step_feedforward_speed": (ZERO_OR_ONE, "f"),  # m/s: the step length gets (v_x^d - this) / gait_frequency
+    "step_feedforward_speed": (ZERO_OR_ONE, "f"),  # m/s: the step length gets (gain v_x^d - this) / gait_frequency
+    "step_feedforward_gain": ((), "f"),  # that gain on v_x^d (1: zero at the training speed)
     "lateral_feedforward": (ZERO_OR_ONE, "f"),  # s: y' gets this times the mirrored v_y^d
     "startup_seconds": ((), "f"),  # s: the leg length blends from the standing one over this (0: off)
     "startup_toe_z": ((), "f"),  # m: the standing pose's toe height below the hip it blends from
@@ -114,6 +115,7 @@ class Policy:
     swing_lead: np.ndarray | None = None
     landing_on_plane: np.ndarray | None = None
     step_feedforward_speed: np.ndarray | None = None
+    step_feedforward_gain: np.ndarray | None = None
     lateral_feedforward: np.ndarray | None = None
     startup_seconds: np.ndarray | None = None
     startup_toe_z: np.ndarray | None = None
@@ -260,6 +262,7 @@ def controller_fields(ctrl, offset) -> dict:
         "swing_lead": np.float32(c.swing_lead),
         "landing_on_plane": np.bool_(c.landing_on_plane),
         "step_feedforward_speed": _zero_or_one(c.step_feedforward_speed),
+        "step_feedforward_gain": np.float32(c.step_feedforward_gain),
         "lateral_feedforward": _zero_or_one(c.lateral_feedforward),
         "startup_seconds": np.float32(c.startup_seconds),
         "startup_toe_z": np.float32(c.startup_toe_z),

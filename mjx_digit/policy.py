@@ -122,7 +122,8 @@ def _action_arrays(cfg: ControlConfig):
 
 def act(M, obs, mean, std, offset, cfg: ControlConfig, xp, lateral_command=None):
     """pi(s) = M s on the normalised, mirrored observation, scaled, plus the fixed offset, clipped; where
-    cfg.step_feedforward_speed is set, the step length also gets (v_x^d - it) / step_frequency, and where
+    cfg.step_feedforward_speed is set, the step length also gets (g v_x^d - it) / step_frequency (g:
+    cfg.step_feedforward_gain), and where
     cfg.lateral_feedforward is set, y' gets it times `lateral_command`, the mirrored v_y^d of this step
     (gait.lateral_command; required then: the observation holds only the error e_vy) (config.py)."""
     scale, low, high = _action_arrays(cfg)
@@ -137,6 +138,7 @@ def act(M, obs, mean, std, offset, cfg: ControlConfig, xp, lateral_command=None)
             raise ValueError(f"the step feed-forward reads v_x^d from a ({OBS_DIM},) observation, got shape {obs.shape}")
         # the reference in float32, as commands are (evaluation.command_of, MJX): exactly zero at the training
         # speed in both simulators, so that every 0.2 m/s result is the same to the last bit
-        ff = (obs[..., _V_X_D] - np.float32(cfg.step_feedforward_speed)) / cfg.step_frequency
+        v_d = obs[..., _V_X_D] if cfg.step_feedforward_gain == 1.0 else np.float32(cfg.step_feedforward_gain) * obs[..., _V_X_D]
+        ff = (v_d - np.float32(cfg.step_feedforward_speed)) / cfg.step_frequency
         a = a + ff[..., None] * xp.asarray(_STEP_LENGTH_UNIT)
     return xp.clip(a, xp.asarray(low), xp.asarray(high))

@@ -284,6 +284,10 @@ def _parser() -> argparse.ArgumentParser:
                         help="command task: the share of training rollouts whose command is zero all episode, "
                              "walking in place (config.EnvConfig.command_in_place_share, default 0); with pushes "
                              "in the randomisation, the in-place push recovery of issue 15")
+    parser.add_argument("--progress-cap-speed", type=cli_args.positive, metavar="M/S",
+                        help="slope and stair: the speed above which progress earns no more reward "
+                             "(config.EnvConfig.progress_cap_speed, default 0.4, twice their 0.2 m/s command: "
+                             "pi_slope learned to walk 1.25 times its command, BENCHMARKS.md \"pi_slope's overspeed\")")
     parser.add_argument("--randomize", action=argparse.BooleanOptionalAction, default=None,
                         help="dynamics randomisation of the rollouts (masses, friction, motor strength, damping, "
                              "command delay, observation noise, pushes, the robot's contact and motor limits; "
@@ -387,7 +391,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                      **({"command_step": args.command_step}
                                                         if args.command_step is not None else {}),
                                                      **({"in_place_share": args.in_place_share}
-                                                        if args.in_place_share is not None else {}))
+                                                        if args.in_place_share is not None else {}),
+                                                     **({"progress_cap_speed": args.progress_cap_speed}
+                                                        if args.progress_cap_speed is not None else {}))
     except ValueError as error:
         parser.error(f"--task {args.task} --preset {args.preset}: {error}")
     if args.dense:  # the same start (the hand-tuned M0 lies inside the mask), every entry searched
@@ -492,6 +498,7 @@ def _main_baseline(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
                                      ("--randomization", bool(args.randomization)),
                                      ("--command-step", args.command_step is not None),
                                      ("--in-place-share", args.in_place_share is not None),
+                                     ("--progress-cap-speed", args.progress_cap_speed is not None),
                                      ("--terrain-set", args.terrain_set != "paper")) if on]
     if given:
         parser.error(f"{' '.join(given)}: ARS options, not taken by "

@@ -74,6 +74,38 @@ def test_the_in_place_share_is_recorded_and_checked():
         envlib.make_task("command", "smoke", in_place_share=-0.1)
 
 
+def test_the_progress_cap_is_recorded_checked_and_caps_the_reward():
+    """train --progress-cap-speed (env.make_task's progress_cap_speed): the terrain tasks' progress term stops
+    growing at the cap; the command task has no progress term and refuses it."""
+    env_default = envlib.make_task("slope", "smoke")[3]["config"]["env"]
+    assert env_default.progress_cap_speed == 0.4
+    _, _, _, info = envlib.make_task("slope", "smoke", progress_cap_speed=0.25)
+    capped = info["config"]["env"]
+    assert capped.progress_cap_speed == 0.25
+    with pytest.raises(ValueError, match="the command task's reward tracks"):
+        envlib.make_task("command", "smoke", progress_cap_speed=0.25)
+    with pytest.raises(ValueError, match="must be a finite speed > 0"):
+        envlib.make_task("stair", "smoke", progress_cap_speed=0.0)
+    # the reward of one control step at 0.3 m/s: above the 0.25 cap it earns 0.25 m/s worth, below 0.4 all of it
+    from mjx_digit import state
+
+    robot = state.RobotState(*([None] * len(state.RobotState._fields)))._replace(rpy=np.zeros(3))
+    for cfg, want in ((env_default, 0.3), (capped, 0.25)):
+        env = envlib.Env("slope", env=cfg)
+        dt = env.ctrl.control_dt
+        r = envlib.reward(env, robot, np.array([0.2, 0.0, 0.0]), np.array([0.3 * dt, 0.0, 0.0]), 0.0, np.zeros(3), np)
+        assert r == pytest.approx(4.0 + cfg.progress_weight * want * dt, rel=1e-6)
+
+
+def test_train_takes_the_progress_cap_for_ars_only(capsys):
+    with pytest.raises(SystemExit) as e:
+        train.main(["--algo", "ppo", "--task", "slope", "--progress-cap-speed", "0.25", "--preset", "smoke"])
+    assert e.value.code == 2 and "--progress-cap-speed" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        train.main(["--task", "slope", "--progress-cap-speed", "-1"])
+    assert e.value.code == 2
+
+
 @pytest.mark.timeout(900)
 def test_an_in_place_episode_starts_at_zero_and_keeps_it_past_a_command_period():
     """reset(in_place=True) zeroes the drawn command, and step keeps it where the schedule would change it

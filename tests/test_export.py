@@ -89,10 +89,12 @@ def test_a_file_is_held_to_the_later_controller_constants_it_carries_and_an_olde
     pol = load_policy(str(path))
     assert float(pol.swing_lead) == ctrl.swing_lead and bool(pol.landing_on_plane) is True
     assert pol.step_feedforward_speed.tolist() == [pytest.approx(ctrl.step_feedforward_speed)]
+    assert float(pol.step_feedforward_gain) == pytest.approx(ctrl.step_feedforward_gain) == 1.25
     assert pol.lateral_feedforward.shape == (0,)  # off
     export.check_controller(str(path), pol, ctrl)
     for change, field in ((dict(swing_lead=0.8), "swing_lead"), (dict(landing_on_plane=False), "landing_on_plane"),
                           (dict(step_feedforward_speed=None), "step_feedforward_speed"),
+                          (dict(step_feedforward_gain=1.0), "step_feedforward_gain"),
                           (dict(lateral_feedforward=0.25), "lateral_feedforward"),
                           (dict(startup_seconds=0.5), "startup_seconds"), (dict(startup_toe_z=-0.92), "startup_toe_z")):
         with pytest.raises(PolicyFileError, match=f"{field} = .* differs from this controller's"):

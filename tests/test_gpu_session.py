@@ -52,3 +52,13 @@ def test_pushy_inplace_and_the_push_window(tmp_path):
         assert overrides == ["push_probability=1.0", "push_force=50,150", "push_window=1,5.5"]
     plain = _train_lines(tmp_path / "b", "command+pushy")["command_pushy"]
     assert [plain[i + 1] for i, a in enumerate(plain) if a == "--randomization"] == ["push_probability=1.0", "push_force=50,150"]
+
+
+def test_capped_pays_progress_up_to_cap_speed(tmp_path):
+    lines = _train_lines(tmp_path, "slope+init+long+anchor+capped", "stair+capped", CAP_SPEED="0.22")
+    assert set(lines) == {"slope_init_long_anchor_capped", "stair_capped"}
+    for args in lines.values():
+        assert args[args.index("--progress-cap-speed") + 1] == "0.22"
+    plain = _train_lines(tmp_path / "b", "slope+capped", "slope@1")
+    assert plain["slope_capped"][plain["slope_capped"].index("--progress-cap-speed") + 1] == "0.25"  # the default
+    assert "--progress-cap-speed" not in plain["slope_seed1"]

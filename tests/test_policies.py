@@ -64,7 +64,11 @@ def test_terrain_policy_step_length_follows_a_slower_command():
 
 
 def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_task():
+    """(g v_x^d - 0.2) / f on the step length: with the gain g = 1 (stair) exactly zero at the training speed;
+    pi_slope's g = 1.25 gives 2 cm longer steps at 0.2 m/s and nothing at 0 (walking in place unchanged)."""
     rng = np.random.default_rng(0)
+    assert evaluation.control_config("stair").step_feedforward_gain == 1.0
+    assert evaluation.control_config("slope").step_feedforward_gain == 1.25
     for task in policy.TASKS:
         cfg = evaluation.control_config(task)
         M, obs = 0.1 * rng.standard_normal((policy.ACTION_DIM, policy.OBS_DIM)), 0.05 * rng.standard_normal(policy.OBS_DIM)
@@ -72,9 +76,27 @@ def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_
         off = dataclasses.replace(cfg, step_feedforward_speed=None)
         at = lambda v, c=cfg: policy.act(M, np.concatenate([obs[:-1], [v]]), mean, std, offset, c, np, 0.0)  # noqa: E731
         v0 = np.float32(0.2)  # commands are float32 (evaluation.command_of, MJX)
-        np.testing.assert_array_equal(at(v0), at(v0, off))  # the training speed: unchanged, to the bit
-        want = (-0.1 / cfg.step_frequency) if task != "command" else 0.0  # the command task: off
-        np.testing.assert_allclose(at(0.1) - at(0.1, off), [want, 0, 0, 0, 0], atol=1e-8)
+        if task == "command":  # off
+            for v in (0.0, 0.1, v0):
+                np.testing.assert_array_equal(at(v), at(v, off))
+            continue
+        g, f = cfg.step_feedforward_gain, cfg.step_frequency
+        if g == 1.0:
+            np.testing.assert_array_equal(at(v0), at(v0, off))  # the training speed: unchanged, to the bit
+        for v in (0.0, 0.1, 0.2):
+            np.testing.assert_allclose(at(v) - at(v, off), [(g * v - 0.2) / f, 0, 0, 0, 0], atol=1e-7)
+    slope = evaluation.control_config("slope")
+    M, obs = np.zeros((policy.ACTION_DIM, policy.OBS_DIM)), np.zeros(policy.OBS_DIM)
+    step = lambda v: policy.act(M, np.concatenate([obs[:-1], [v]]), obs, np.ones(policy.OBS_DIM),  # noqa: E731
+                                np.array([0.2 / slope.step_frequency, 0, 0, 0, 0]), slope, np, 0.0)[0]
+    assert step(np.float32(0.2)) == pytest.approx(0.2 / slope.step_frequency + 0.02, abs=1e-6)  # 8 cm + 2 cm
+    assert step(np.float32(0.0)) == pytest.approx(0.0, abs=1e-7)  # in place: no step, as with g = 1
+
+
+def test_a_bad_step_feedforward_gain_is_refused():
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="step_feedforward_gain"):
+            dataclasses.replace(evaluation.control_config("slope"), step_feedforward_gain=bad)
 
 
 def test_lateral_feedforward_moves_y_shift_with_the_mirrored_lateral_command_for_the_command_task_only():
