@@ -200,8 +200,8 @@ class ControlConfig:
     # of their action offset follows the command. Without it pi_slope and pi_stair, trained at 0.2 m/s
     # only (their matrices barely feed e_vx to the step length: -0.05 m per m/s), stepped in place at a
     # 0.1 m/s command (0.00-0.03 m/s, issue 15's velocity sweep); with it pi_slope walked 0.095 m/s (native,
-    # 8 x 20 s, flat). It is zero at the training speed: training is unchanged. None: off (pi_command learns
-    # its step length from v_x^d, with l0 = 0).
+    # 8 x 20 s, flat). With the gain below at 1 it is zero at the training speed: training is unchanged. None:
+    # off (pi_command learns its step length from v_x^d, with l0 = 0).
     step_feedforward_speed: float | None = None
     # Gain of that feed-forward on v_x^d (session 37): the step length gets (gain v_x^d - speed) / step_frequency.
     # 1.0 (stair): zero at the training speed, as above. pi_slope's matrix walks faster than it is told, 1.25
@@ -210,6 +210,7 @@ class ControlConfig:
     # long fast step lands skidding and never sticks; 0 of 16 walk at 0.2, 16 of 16 when told 0.1). 1.25
     # cancels the overspeed (2 cm longer steps at 0.2 m/s, each 1 cm of step length about 2.5 cm/s slower
     # at 2.5 Hz) and leaves walking in place as it was (zero at v_x^d = 0); BENCHMARKS.md "pi_slope's overspeed".
+    # The committed matrix was trained under 1.0 and carried over; a retrain of pi_slope trains under 1.25.
     step_feedforward_gain: float = 1.0
     # Lateral feed-forward (policy.act): where set (the command task), y' gets this times the mirrored v_y^d
     # (left-equivalent: the swing foot lands further towards the commanded side on either leg), in s (m of

@@ -111,16 +111,18 @@ def test_which_terrains_the_box_ground_carries_and_which_ground_a_run_takes():
 
 
 def test_a_policy_walks_the_box_ground_alike_in_mjx_and_native():
-    """pi_slope on the box ground, 3 s up, down, stairs and varying slopes: no fall, no NaN, and the two
+    """pi_slope on the box ground, 5 s up, down, stairs and varying slopes: no fall, no NaN, and the two
     simulators' distances agree (float32 MJX against float64 native MuJoCo)."""
     scenarios = [evaluation.Scenario(terrain=t) for t in ("slope:10", "slope:-10", "stairs:0.4,0.05", "varying:8,-8")]
-    got = {b: evaluation.run(POLICY, scenarios, 1, 3.0, backend=b, ground_name="boxes", min_batch=4)
+    got = {b: evaluation.run(POLICY, scenarios, 1, 5.0, backend=b, ground_name="boxes", min_batch=4)
            for b in ("mjx", "mujoco")}
     for b, r in got.items():
         assert r.ground == "boxes"
         assert (r.episodes["success"] == 1).all(), (b, r.episodes["success"])
-        # 3 s at the commanded 0.2 m/s from rest: the committed pi_slope walks 0.50-0.55 m of the 0.6 m
-        assert (r.episodes["distance_m"] > 0.4).all(), (b, r.episodes["distance_m"])
+        # 5 s at the commanded 0.2 m/s from rest: the committed pi_slope (since session 37 at its command, not
+        # 1.25 times it) walks 0.77-1.06 m (0.38 m in the first 3 s), onto each terrain past its 0.5 m
+        # flat landing
+        assert (r.episodes["distance_m"] > 0.6).all(), (b, r.episodes["distance_m"])
     np.testing.assert_allclose(got["mjx"].episodes["distance_m"], got["mujoco"].episodes["distance_m"], atol=0.15)
 
 
