@@ -68,8 +68,9 @@ FIELDS: dict[str, tuple[tuple[int, ...] | None, str]] = {
 EXTRA_FIELDS = tuple(key for key in FIELDS if key not in
                      ("M", "mask", "obs_mean", "obs_std", "task", "model_sha256", "version", "config"))
 ZERO_OR_ONE = "0|1"  # shape entry of OPTIONAL_FIELDS: a 1-D array of length 0 (the constant is off) or 1 (its value)
-# Controller constants added after the format (config.ControlConfig; sessions 15-32, the start-up pair 35):
-# every export since session 34 (35) carries them, a file written before lacks them and still loads (its
+# Controller constants added after the format (config.ControlConfig; sessions 15-32, the start-up pair 35,
+# the feed-forward gain 37):
+# every export since session 34 (35, 37) carries them, a file written before lacks them and still loads (its
 # Policy has None there), and check_controller holds a file to each one it carries. Same format as FIELDS.
 OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "swing_lead": ((), "f"),  # phase at which the swing foot's horizontal travel ends (1.0: the paper's ellipse)

@@ -136,9 +136,10 @@ def act(M, obs, mean, std, offset, cfg: ControlConfig, xp, lateral_command=None)
     if cfg.step_feedforward_speed is not None:
         if obs.shape[-1] != OBS_DIM:
             raise ValueError(f"the step feed-forward reads v_x^d from a ({OBS_DIM},) observation, got shape {obs.shape}")
-        # the reference in float32, as commands are (evaluation.command_of, MJX): with the gain 1, exactly zero
-        # at the training speed in both simulators, so that every 0.2 m/s result is the same to the last bit
-        v_d = obs[..., _V_X_D] if cfg.step_feedforward_gain == 1.0 else np.float32(cfg.step_feedforward_gain) * obs[..., _V_X_D]
+        # the gain and reference in float32, as commands are (evaluation.command_of, MJX): with the gain 1 (a
+        # multiplication by 1 is exact) zero at the training speed in both simulators, so that every 0.2 m/s
+        # result is the same to the last bit
+        v_d = np.float32(cfg.step_feedforward_gain) * obs[..., _V_X_D]
         ff = (v_d - np.float32(cfg.step_feedforward_speed)) / cfg.step_frequency
         a = a + ff[..., None] * xp.asarray(_STEP_LENGTH_UNIT)
     return xp.clip(a, xp.asarray(low), xp.asarray(high))
