@@ -237,12 +237,23 @@ class ControlConfig:
     # "Starting from standing"). 0: off (the leg length is the walking one from the first step).
     startup_seconds: float = 0.0
     startup_toe_z: float = -0.94
+    # Phase rate of the first step from standing, times step_frequency (gait.update_phase): the first step
+    # swings the left leg straight out of a symmetric double stance, and with the stance ankle passive the
+    # body falls towards the unsupported side for that whole step, where in steady walking it falls for half
+    # of one (from mid-stance to the touchdown). At 1.0 pi_command (2.5 Hz) ended its start 13-20 cm to the
+    # left, in every episode (native, 4 x 6 s at 0 / 0.3 / 0.5 m/s: +0.163 / +0.120 / +0.155 m at 1.5 s),
+    # and its e_vy feedback holds velocity, not position, so the offset stays. 2.0 makes the first step a
+    # half step in time (the mid-stance argument, not fitted): -0.015 / -0.048 / -0.025 m (BENCHMARKS.md
+    # "The first step from standing"). The command task only (it starts from standing on command); 1.0: off.
+    first_step_rate: float = 1.0
 
     def __post_init__(self) -> None:
         if not 0.0 < self.swing_lead <= 1.0:
             raise ValueError(f"ControlConfig.swing_lead must be a phase in (0, 1], got {self.swing_lead!r}")
         if not (math.isfinite(self.step_feedforward_gain) and self.step_feedforward_gain > 0.0):
             raise ValueError(f"ControlConfig.step_feedforward_gain must be a positive number, got {self.step_feedforward_gain!r}")
+        if not (math.isfinite(self.first_step_rate) and self.first_step_rate >= 1.0):
+            raise ValueError(f"ControlConfig.first_step_rate must be a number >= 1, got {self.first_step_rate!r}")
         if not self.startup_seconds >= 0.0:
             raise ValueError(f"ControlConfig.startup_seconds must be >= 0, got {self.startup_seconds!r}")
 
@@ -278,7 +289,8 @@ class ControlConfig:
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.25,
                           "landing_on_plane": True},
-                "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5},
+                "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
+                            "first_step_rate": 2.0},
                 "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 

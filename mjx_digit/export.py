@@ -80,6 +80,7 @@ OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "lateral_feedforward": (ZERO_OR_ONE, "f"),  # s: y' gets this times the mirrored v_y^d
     "startup_seconds": ((), "f"),  # s: the leg length blends from the standing one over this (0: off)
     "startup_toe_z": ((), "f"),  # m: the standing pose's toe height below the hip it blends from
+    "first_step_rate": ((), "f"),  # the first step's phase rate, times the step frequency (1: off)
 }
 _FORMAT = {**FIELDS, **OPTIONAL_FIELDS}  # every field a file may hold: (shape, dtype kind)
 _SHA256 = re.compile(r"[0-9a-f]{64}")
@@ -120,6 +121,7 @@ class Policy:
     lateral_feedforward: np.ndarray | None = None
     startup_seconds: np.ndarray | None = None
     startup_toe_z: np.ndarray | None = None
+    first_step_rate: np.ndarray | None = None
 
     def act(self, obs) -> np.ndarray:
         """Policy output ``M @ ((obs - obs_mean) / obs_std)`` for obs of shape (12,) or (N, 12)."""
@@ -267,6 +269,7 @@ def controller_fields(ctrl, offset) -> dict:
         "lateral_feedforward": _zero_or_one(c.lateral_feedforward),
         "startup_seconds": np.float32(c.startup_seconds),
         "startup_toe_z": np.float32(c.startup_toe_z),
+        "first_step_rate": np.float32(c.first_step_rate),
     }
 
 

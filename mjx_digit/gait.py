@@ -133,7 +133,8 @@ def observation(robot: RobotState, gs: GaitState, command, xp):
 
 def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> GaitState:
     """Filters, contact, support plane, and the phase: tau advances at the step frequency and resets at
-    the end of each step or on a premature touchdown of the swing foot (tau > touchdown_min_phase)."""
+    the end of each step or on a premature touchdown of the swing foot (tau > touchdown_min_phase). The
+    first step from standing advances first_step_rate times faster (ControlConfig.first_step_rate)."""
     a = cfg.control_dt / (cfg.velocity_filter_tau + cfg.control_dt)
     v, rv = kinematics.components(gs.vel), kinematics.components(robot.vel)  # gs.vel + a * (robot.vel - gs.vel)
     vel = xp.stack([v[0] + a * (rv[0] - v[0]), v[1] + a * (rv[1] - v[1]), v[2] + a * (rv[2] - v[2])])
@@ -142,6 +143,10 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
     stance = 1 - gs.swing
     plane_acc = estimation.track_support_plane(gs.plane_acc, robot.foot_rp, stance, _pick(contact, stance), cfg, xp)
     tau_next = gs.tau + cfg.step_frequency * cfg.control_dt
+    if cfg.first_step_rate != 1.0:  # the first step from standing (swing 0 from time 0) at its own rate
+        # it ends by time 1 / (rate f); a later left step starts after a whole right one (> that time)
+        first = (gs.swing == 0) & (gs.time < 1.0 / (cfg.first_step_rate * cfg.step_frequency) - 0.5 * cfg.control_dt)
+        tau_next = gs.tau + xp.where(first, cfg.first_step_rate, 1.0) * (cfg.step_frequency * cfg.control_dt)
     touchdown = _pick(contact, gs.swing) & (gs.tau > cfg.touchdown_min_phase)
     reset = touchdown | (tau_next >= 1.0 - _PHASE_END_TOL)
     new_swing = xp.where(reset, stance, gs.swing).astype(xp.int32)
