@@ -30,7 +30,7 @@ Each folder records the SHA-256 of the policy file it measured (limits/: each po
 robustness/, gate/TASK.json and the measured block here: "policy_sha256"; at_target/'s entries and
 push_phase/'s results: "sha256"); a row whose folder records another hash than the committed
 `experiments/policies/TASK.npz`'s, or none, is stale: not judged (met None), its measured text says to rerun
-it. Folders measured before the hashes were recorded were stamped once by `experiments/stamp_results.py`.
+it.
 
 Writes experiments/results/targets[-quick]/ (or --out): results.json (the measured rows, with the hashes of
 the policy files they measured, and the assembled table) and table.md. `report(results_root)` renders the

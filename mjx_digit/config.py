@@ -240,7 +240,7 @@ class ControlConfig:
     # Phase rate of the first step from standing, times step_frequency (gait.update_phase): the first step
     # swings the left leg straight out of a symmetric double stance, and with the stance ankle passive the
     # body falls towards the unsupported side for that whole step, where in steady walking it falls for half
-    # of one (from mid-stance to the touchdown). At 1.0 pi_command (2.5 Hz) ended its start 13-20 cm to the
+    # of one (from mid-stance to the touchdown). At 1.0 pi_command (2.5 Hz) ended its start 12-21 cm to the
     # left, in every episode (native, 4 x 6 s at 0 / 0.3 / 0.5 m/s: +0.163 / +0.120 / +0.155 m at 1.5 s),
     # and its e_vy feedback holds velocity, not position, so the offset stays. 2.0 makes the first step a
     # half step in time (the mid-stance argument, not fitted): -0.015 / -0.048 / -0.025 m (BENCHMARKS.md

@@ -189,36 +189,6 @@ def test_file_sha256_is_the_hash_of_the_bytes(tmp_path, experiment_script):
     assert common.policy_file_sha256(str(f)) == common.file_sha256(f) and common.policy_file_sha256("hand-tuned-slope") is None
 
 
-def test_stamp_results_fills_absent_hashes_and_refuses_another(tmp_path, experiment_script, capsys):
-    stamp = experiment_script("stamp_results")
-    _folders(tmp_path)
-    doc = json.loads((tmp_path / "limits" / "results.json").read_text())
-    for entry in doc["policies"].values():
-        del entry["sha256"]
-    doc["policies"]["slope"] = {"file": "experiments/policies/slope.npz"} | doc["policies"]["slope"]
-    doc["policies"]["candidate"] = {"file": "runs/x/policy.npz", "limits": {}}  # not a committed file: left alone
-    (tmp_path / "limits" / "results.json").write_text(json.dumps(doc))
-    cot = json.loads((tmp_path / "cot" / "results.json").read_text())
-    (tmp_path / "cot" / "results.json").write_text(json.dumps(cot | {"policies": {"slope": "slope", "stair": "stair"}}))
-    (tmp_path / "gate").mkdir()
-    (tmp_path / "gate" / "slope.json").write_text(json.dumps({"policy": "/elsewhere/experiments/policies/slope.npz",
-                                                               "task": "slope"}, indent=2) + "\n")
-    assert stamp.main(["--root", str(tmp_path)]) == 0
-    limits = json.loads((tmp_path / "limits" / "results.json").read_text())["policies"]
-    assert list(limits["slope"])[:2] == ["file", "sha256"] and limits["slope"]["sha256"] == SHA["slope"]
-    assert "sha256" not in limits["stair"] and "sha256" not in limits["candidate"]  # no committed file named
-    gate = (tmp_path / "gate" / "slope.json").read_text()
-    assert json.loads(gate) == {"policy": "/elsewhere/experiments/policies/slope.npz", "policy_sha256": SHA["slope"],
-                                "task": "slope"} and gate.startswith('{\n  "policy"')  # the gate's own layout
-    assert stamp.main(["--root", str(tmp_path)]) == 0 and "stamped 0 file(s)" in capsys.readouterr().out
-    (tmp_path / "gate" / "slope.json").write_text(gate.replace(SHA["slope"], "0" * 64))
-    before = (tmp_path / "limits" / "results.json").read_text()
-    with pytest.raises(SystemExit) as e:
-        stamp.main(["--root", str(tmp_path)])
-    assert e.value.code == 2 and "another hash" in capsys.readouterr().err
-    assert (tmp_path / "limits" / "results.json").read_text() == before
-
-
 def test_quick_run_measures_the_two_rows_and_table_only_keeps_them(tmp_path):
     out = tmp_path / "targets"
     p = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--workers", "1", "--out", str(out)],
