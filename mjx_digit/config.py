@@ -254,6 +254,11 @@ class ControlConfig:
             raise ValueError(f"ControlConfig.step_feedforward_gain must be a positive number, got {self.step_feedforward_gain!r}")
         if not (math.isfinite(self.first_step_rate) and self.first_step_rate >= 1.0):
             raise ValueError(f"ControlConfig.first_step_rate must be a number >= 1, got {self.first_step_rate!r}")
+        if self.first_step_rate != 1.0 and self.touchdown_min_phase * (self.first_step_rate + 1.0) < 1.0:
+            # gait.update_phase tells the first step by time: a premature touchdown before this bound could
+            # start the next left step while the first step's time window is still open
+            raise ValueError(f"ControlConfig.first_step_rate {self.first_step_rate!r} needs touchdown_min_phase >= "
+                             f"1 / (rate + 1), got {self.touchdown_min_phase!r}")
         if not self.startup_seconds >= 0.0:
             raise ValueError(f"ControlConfig.startup_seconds must be >= 0, got {self.startup_seconds!r}")
 

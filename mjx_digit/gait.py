@@ -142,9 +142,11 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
     contact = estimation.detect_contact(gs.contact, force, cfg, xp)
     stance = 1 - gs.swing
     plane_acc = estimation.track_support_plane(gs.plane_acc, robot.foot_rp, stance, _pick(contact, stance), cfg, xp)
-    tau_next = gs.tau + cfg.step_frequency * cfg.control_dt
-    if cfg.first_step_rate != 1.0:  # the first step from standing (swing 0 from time 0) at its own rate
-        # it ends by time 1 / (rate f); a later left step starts after a whole right one (> that time)
+    if cfg.first_step_rate == 1.0:
+        tau_next = gs.tau + cfg.step_frequency * cfg.control_dt
+    else:  # the first step from standing (swing 0 from time 0) at its own rate
+        # it ends by time 1 / (rate f); a later left step starts after at least touchdown_min_phase of the
+        # first step and of a right one, past that time (ControlConfig checks touchdown_min_phase (rate + 1) >= 1)
         first = (gs.swing == 0) & (gs.time < 1.0 / (cfg.first_step_rate * cfg.step_frequency) - 0.5 * cfg.control_dt)
         tau_next = gs.tau + xp.where(first, cfg.first_step_rate, 1.0) * (cfg.step_frequency * cfg.control_dt)
     touchdown = _pick(contact, gs.swing) & (gs.tau > cfg.touchdown_min_phase)

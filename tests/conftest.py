@@ -42,3 +42,23 @@ def experiment_script():
         return mod
 
     return load
+
+
+@pytest.fixture
+def carried_over(tmp_path, monkeypatch):
+    """`carried_over(POLICY, **changes)`: the policy file carried over (export.recontrol) to its task's
+    controller with `changes` (ControlConfig fields), written under tmp_path, and the evaluation's
+    env.control_config patched to that controller so the file loads under it; returns the file's path."""
+    import dataclasses
+
+    from mjx_digit import config, export
+    from mjx_digit import env as envlib
+
+    def carry(policy, **changes):
+        ctrl = dataclasses.replace(config.control_config(export.load_policy(policy).task), **changes)
+        path = tmp_path / ("carried_" + "_".join(f"{k}{v}" for k, v in changes.items()) + ".npz")
+        export.recontrol(policy, str(path), ctrl, "a test")
+        monkeypatch.setattr(envlib, "control_config", lambda task: ctrl)
+        return str(path)
+
+    return carry

@@ -9,7 +9,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_digit import env as envlib
 from mjx_digit import evaluation, export, gait, rollout, state
 from mjx_digit.config import ControlConfig, control_config
 
@@ -50,6 +49,8 @@ def test_a_bad_first_step_rate_is_refused():
     for bad in (0.5, 0.0, -2.0, math.nan, math.inf):
         with pytest.raises(ValueError, match="first_step_rate"):
             dataclasses.replace(ControlConfig(), first_step_rate=bad)
+    with pytest.raises(ValueError, match="touchdown_min_phase"):  # the first step would not be told by time
+        dataclasses.replace(ControlConfig(), first_step_rate=2.0, touchdown_min_phase=0.3)
 
 
 def test_the_rate_travels_in_the_policy_file_and_a_mismatch_is_refused(tmp_path):
@@ -80,15 +81,11 @@ def _shift_at(policy, t=1.5, episodes=2, seconds=2.0):
     return np.array(out)
 
 
-def test_pi_command_starts_in_place_without_the_sideways_lurch(tmp_path, monkeypatch):
+def test_pi_command_starts_in_place_without_the_sideways_lurch(carried_over):
     """Native, walking in place from standing, torso y at 1.5 s: with the task's rate 2 within 5 cm of
     where it stood (measured -0.015 m over 4 x 6 s); the same matrix at rate 1 ends 8 cm or more to the
-    left, the side of the first stance leg (measured +0.163 m)."""
+    left, the side the first step leaves unsupported (the left leg swings first; measured +0.163 m)."""
     shift = _shift_at(COMMAND)
     assert np.all(np.abs(shift) < 0.05), shift
-    ctrl = control_config("command")
-    off = tmp_path / "command_rate1.npz"
-    export.recontrol(COMMAND, str(off), dataclasses.replace(ctrl, first_step_rate=1.0), "a test")
-    monkeypatch.setattr(envlib, "control_config", lambda task: dataclasses.replace(ctrl, first_step_rate=1.0))
-    shift1 = _shift_at(str(off))
+    shift1 = _shift_at(carried_over(COMMAND, first_step_rate=1.0))
     assert np.all(shift1 > 0.08), shift1

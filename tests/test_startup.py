@@ -6,8 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mjx_digit import env as envlib
-from mjx_digit import evaluation, export, gait
+from mjx_digit import evaluation, gait
 from mjx_digit.config import ControlConfig, control_config
 
 COMMAND = "experiments/policies/command.npz"
@@ -31,16 +30,7 @@ def _walk(policy, episodes=4):
     return r.summaries[0]
 
 
-def _carried_over(tmp_path, monkeypatch, **changes):
-    """The committed pi_command carried over to its task's controller with `changes`, and the evaluation told so."""
-    ctrl = dataclasses.replace(control_config("command"), **changes)
-    path = tmp_path / ("command_" + "_".join(f"{k}{v}" for k, v in changes.items()) + ".npz")
-    export.recontrol(COMMAND, str(path), ctrl, "a test")
-    monkeypatch.setattr(envlib, "control_config", lambda task: ctrl)
-    return str(path)
-
-
-def test_a_heavy_weak_robot_walks_forward_with_the_start_up_and_backwards_without(tmp_path, monkeypatch):
+def test_a_heavy_weak_robot_walks_forward_with_the_start_up_and_backwards_without(carried_over):
     """10 % heavier, 10 % weaker motors, 0.3 m/s from standing (native, 4 x 10 s, the committed pi_command):
     with the start-up (its task's setting) all walk forward; without it and with the first step at the
     walking rate (first_step_rate 1, as before session 38) the first swing foot stays loaded while the
@@ -52,7 +42,7 @@ def test_a_heavy_weak_robot_walks_forward_with_the_start_up_and_backwards_withou
     assert ctrl.startup_seconds > 0 and ctrl.first_step_rate > 1
     s = _walk(COMMAND)
     assert s["success_rate"] == 1.0 and s["distance_m_mean"] > 2.0, s
-    s0 = _walk(_carried_over(tmp_path, monkeypatch, startup_seconds=0.0, first_step_rate=1.0))
+    s0 = _walk(carried_over(COMMAND, startup_seconds=0.0, first_step_rate=1.0))
     assert s0["success_rate"] <= 0.5 and s0["distance_m_mean"] < 0.0, s0  # most run backwards and fall
-    s1 = _walk(_carried_over(tmp_path, monkeypatch, startup_seconds=0.0))
+    s1 = _walk(carried_over(COMMAND, startup_seconds=0.0))
     assert s1["success_rate"] == 1.0 and s1["distance_m_mean"] > 2.0, s1
