@@ -246,6 +246,19 @@ class ControlConfig:
     # half step in time (the mid-stance argument, not fitted): -0.015 / -0.048 / -0.025 m (BENCHMARKS.md
     # "The first step from standing"). The command task only (it starts from standing on command); 1.0: off.
     first_step_rate: float = 1.0
+    # Two swing-target shapes screened in session 39 on the descents at friction 0.5 with the committed
+    # matrices (trajectory.swing_parts; BENCHMARKS.md "Two swing-target shapes"); off in every task, since
+    # each was chosen on the cell it is meant to mend: a policy trained under one is the test of it.
+    # swing_touchdown_sweep c: the horizontal target becomes start + (land - start) (b(tau) + c tau^2 (tau - 1)),
+    # the same end points, with a forward speed of c times the travel per unit phase at tau = 1 (the paper's
+    # blend b arrives at rest in the hip frame). 0.5 took pi_slope's -13 deg descent at friction 0.5 from 52 to
+    # 73 of 80 (seeds 0-4) but walks 20-30 % over its command. 0: off.
+    swing_touchdown_sweep: float = 0.0
+    # soft_landing: the lift's second half is h sin^2(pi tau) instead of h sin(pi tau) (the same apex at tau =
+    # 0.5; a vertical target speed falling to zero at touchdown instead of h pi f). With a stance toe-pitch kd
+    # of 5 and a swing height of 0.24 m it took pi_stair's 8.5 cm descent at friction 0.5 from 7 to 47 of 48
+    # (seeds 0-2), chosen from about 35 screened settings, with the torso bands 0.82 -> 0.72. False: off.
+    soft_landing: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 < self.swing_lead <= 1.0:
@@ -259,6 +272,8 @@ class ControlConfig:
             # start the next left step while the first step's time window is still open
             raise ValueError(f"ControlConfig.first_step_rate {self.first_step_rate!r} needs touchdown_min_phase >= "
                              f"1 / (rate + 1), got {self.touchdown_min_phase!r}")
+        if not (math.isfinite(self.swing_touchdown_sweep) and abs(self.swing_touchdown_sweep) <= 1.0):
+            raise ValueError(f"ControlConfig.swing_touchdown_sweep must be a number in [-1, 1], got {self.swing_touchdown_sweep!r}")
         if not self.startup_seconds >= 0.0:
             raise ValueError(f"ControlConfig.startup_seconds must be >= 0, got {self.startup_seconds!r}")
 

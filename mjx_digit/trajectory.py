@@ -66,7 +66,12 @@ def swing_parts(tau, start, land, cfg: ControlConfig, xp):
     tau = scalar(tau)
     b = 0.5 * (1.0 - xp.cos(math.pi * tau))
     lead = b if cfg.swing_lead >= 1.0 else 0.5 * (1.0 - xp.cos(math.pi * xp.minimum(tau / cfg.swing_lead, 1.0)))
-    lift = cfg.swing_height * xp.sin(math.pi * tau)
+    if cfg.swing_touchdown_sweep != 0.0:  # zero at both ends, slope c at tau = 1 (ControlConfig)
+        lead = lead + cfg.swing_touchdown_sweep * tau * tau * (tau - 1.0)
+    sin_pi_tau = xp.sin(math.pi * tau)
+    lift = cfg.swing_height * sin_pi_tau
+    if cfg.soft_landing:  # second half h sin^2(pi tau): the same apex, at rest at tau = 1 (ControlConfig)
+        lift = xp.where(tau > 0.5, lift * sin_pi_tau, lift)
     s, e = components(start), components(land)
     return (s[0] + (e[0] - s[0]) * lead + 0.0 * lift, s[1] + (e[1] - s[1]) * lead + 0.0 * lift,
             s[2] + (e[2] - s[2]) * b + lift)

@@ -62,7 +62,9 @@ def test_the_rate_travels_in_the_policy_file_and_a_mismatch_is_refused(tmp_path)
         export.check_controller(COMMAND, pol, dataclasses.replace(ctrl, first_step_rate=1.0))
     off = tmp_path / "command_rate1.npz"
     changed = export.recontrol(COMMAND, str(off), dataclasses.replace(ctrl, first_step_rate=1.0), "a test")
-    assert changed == {"first_step_rate": [2.0, 1.0]}
+    # the file predates the swing-target shapes (session 39): recontrol writes them too, as changes from None
+    assert changed.pop("first_step_rate") == [2.0, 1.0]
+    assert changed == {"swing_touchdown_sweep": [None, 0.0], "soft_landing": [None, False]}
     assert float(export.load_policy(str(off)).first_step_rate) == 1.0
 
 
