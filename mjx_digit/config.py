@@ -252,7 +252,7 @@ class ControlConfig:
     # swing_touchdown_sweep c: the horizontal target becomes start + (land - start) (b(tau) + c tau^2 (tau - 1)),
     # the same end points, with a forward speed of c times the travel per unit phase at tau = 1 (the paper's
     # blend b arrives at rest in the hip frame). 0.5 took pi_slope's -13 deg descent at friction 0.5 from 52 to
-    # 73 of 80 (seeds 0-4) but walks 20-30 % over its command. 0: off.
+    # 73 of 80 (seeds 0-4) but walks 10-70 % over its command. 0: off.
     swing_touchdown_sweep: float = 0.0
     # soft_landing: the lift's second half is h sin^2(pi tau) instead of h sin(pi tau) (the same apex at tau =
     # 0.5; a vertical target speed falling to zero at touchdown instead of h pi f). With a stance toe-pitch kd
