@@ -56,7 +56,8 @@ case "$stage" in
     # returns them. GATE=1: each training ends with the sim-to-sim gate (train --gate, NAME_gate.json; about 1-2 min more);
     # Dynamics randomisation is on (train's default); RANDOMIZE=0 turns it off for every run (issue 15).
     # A training can span calls: every call also returns train_state.tar.gz (each run directory without its
-    # TensorBoard files: config, metrics, checkpoints, policy; well under 1 MB), replaced atomically as it
+    # TensorBoard files: config, metrics, checkpoints, policy, and every checkpoint's export under exports/
+    # (train --keep-exports), so earlier iterations can be screened too; well under 1 MB), replaced atomically as it
     # is written. RESUME=FILE (that archive, carried into the next call, e.g. as runs/train_state.tar.gz with
     # carry [".whl", "runs/train_state.tar.gz"]) unpacks it and continues every run found in it
     # (train --resume; MINUTES is then each call's budget), so a machine taken back mid-call loses one
@@ -153,7 +154,7 @@ case "$stage" in
       name=$(name_of "$spec")
       XLA_PYTHON_CLIENT_MEM_FRACTION=$mem_fraction PYTHONUNBUFFERED=1 ${PYTHON:-python3} -m mjx_digit.train \
         --task "$(task_of "$spec")" --seed "$(seed_of "$spec")" --preset "${PRESET:-full}" --iterations 300 \
-        --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" $(rand_of "$spec") \
+        --max-minutes "${MINUTES:-7.5}" --checkpoint-every "${CHECKPOINT_EVERY:-5}" --keep-exports $(rand_of "$spec") \
         $([ "${GATE:-0}" = 1 ] && echo --gate) $(dense_of "$spec") $(terrain_set_of "$spec") $(step_of "$spec") $(init_of "$spec") $(long_of "$spec") \
         $(anchor_of "$spec") $(pushy_of "$spec") $(inplace_of "$spec") $(capped_of "$spec") $(extra_rand) --compile-cache "$cache" $([ -f "$runs/$name/config.json" ] && echo --resume) --run-dir "$runs/$name" \
         > "$runs/$name.log" 2>&1 &

@@ -307,6 +307,9 @@ def _parser() -> argparse.ArgumentParser:
                         help="start from this exported policy of the task (fine-tuning it, e.g. with --randomize) "
                              "instead of the hand-tuned start; its model and controller constants must be this "
                              "package's")
+    parser.add_argument("--keep-exports", action="store_true",
+                        help="also keep every checkpoint's export as RUN_DIR/exports/policy_itNNNN.npz (policy.npz "
+                             "is the newest), so that earlier iterations can be judged too")
     parser.add_argument("--dense", action="store_true",
                         help="search every entry of the 5x12 matrix instead of the task's mask (issue 15: the "
                              "paper's claim that sparse masks transfer where dense matrices overfit)")
@@ -429,9 +432,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         extras = dict(extra_info["export_fields"])
         extras["action_offset"] = offset_with_bias(extras["action_offset"], extras["action_scale"],
                                                    np.asarray(state.bias))
-        export_policy(policy_path, M=np.asarray(state.M), mask=np.asarray(state.mask),
-                      obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
-                      config_json=config_json, model_hash=extra_info["model_sha256"], extras=extras)
+        paths = [policy_path]
+        if args.keep_exports:
+            os.makedirs(os.path.join(run_dir, "exports"), exist_ok=True)
+            paths.append(os.path.join(run_dir, "exports", f"policy_it{int(state.iteration):04d}.npz"))
+        for path in paths:
+            export_policy(path, M=np.asarray(state.M), mask=np.asarray(state.mask),
+                          obs_mean=np.asarray(obs_mean), obs_std=np.asarray(obs_std), task=args.task,
+                          config_json=config_json, model_hash=extra_info["model_sha256"], extras=extras)
 
     try:
         run_training(cfg, rollout_fn, M0, mask, run_dir, resume=args.resume,

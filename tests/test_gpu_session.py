@@ -29,6 +29,7 @@ def test_run_specs_map_to_trainer_arguments(tmp_path):
     assert value(stair, "--episode-seconds") == "10"  # +long, LONG_SECONDS
     assert value(stair, "--init") == "experiments/policies/stair.npz"
     assert value(stair, "--run-dir").endswith("stair_wide_init_long")
+    assert "--keep-exports" in stair and "--keep-exports" in command  # every checkpoint's export comes back
     assert value(command, "--task") == "command" and value(command, "--seed") == "3"
     assert value(command, "--command-step") == "0.5"
     assert "--episode-seconds" not in command  # without +long the preset's episode length stands

@@ -22,7 +22,7 @@ COMPARE = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "compare
 
 def _train(run_dir):
     cmd = [sys.executable, "-m", "mjx_digit.train", "--task", "command", "--preset", "smoke", "--iterations", "2",
-           "--episode-seconds", "0.24", "--seed", "5", "--run-dir", str(run_dir)]
+           "--episode-seconds", "0.24", "--seed", "5", "--keep-exports", "--run-dir", str(run_dir)]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
     assert r.returncode == 0, r.stderr[-3000:]
     return r.stdout
@@ -45,6 +45,12 @@ def test_train_cli_runs_and_exports(trained):
     assert not np.any(pol.M[~pol.mask])
     saved = json.loads(pol.config)
     assert saved["run"]["task"] == "command"
+    # --keep-exports: one file per checkpoint, named by its iteration; the newest is policy.npz
+    kept = sorted(p.name for p in (run_dir / "exports").iterdir())
+    assert kept[-1] == "policy_it0002.npz" and all(k.startswith("policy_it") for k in kept), kept
+    newest = export.load_policy(str(run_dir / "exports" / kept[-1]), expected_model_sha256=model_sha256())
+    np.testing.assert_array_equal(newest.M, pol.M)
+    np.testing.assert_array_equal(newest.obs_std, pol.obs_std)
 
 
 @pytest.mark.timeout(1600)
