@@ -247,8 +247,11 @@ class ControlConfig:
     # "The first step from standing"). The command task only (it starts from standing on command); 1.0: off.
     first_step_rate: float = 1.0
     # Two swing-target shapes screened in session 39 on the descents at friction 0.5 with the committed
-    # matrices (trajectory.swing_parts; BENCHMARKS.md "Two swing-target shapes"); off in every task, since
-    # each was chosen on the cell it is meant to mend: a policy trained under one is the test of it.
+    # matrices (trajectory.swing_parts; BENCHMARKS.md "Two swing-target shapes"), each chosen on the cell it is
+    # meant to mend, so a policy trained under one is the test of it. Trained under (session 40, BENCHMARKS.md
+    # "pi_stair trained under the soft landing"): the stair task uses the soft landing (with the toe-pitch kd 5
+    # and 0.24 m in TASK_CONTROL); pi_slope fine-tuned under the sweep lost the descent at friction 0.5 within
+    # six iterations (16 -> 0 of 16), so the sweep stays off (0) in every task.
     # swing_touchdown_sweep c: the horizontal target becomes start + (land - start) (b(tau) + c tau^2 (tau - 1)),
     # the same end points, with a forward speed of c times the travel per unit phase at tau = 1 (the paper's
     # blend b arrives at rest in the hip frame). 0.5 took pi_slope's -13 deg descent at friction 0.5 from 52 to
@@ -257,7 +260,8 @@ class ControlConfig:
     # soft_landing: the lift's second half is h sin^2(pi tau) instead of h sin(pi tau) (the same apex at tau =
     # 0.5; a vertical target speed falling to zero at touchdown instead of h pi f). With a stance toe-pitch kd
     # of 5 and a swing height of 0.24 m it took pi_stair's 8.5 cm descent at friction 0.5 from 7 to 47 of 48
-    # (seeds 0-2), chosen from about 35 screened settings, with the torso bands 0.82 -> 0.72. False: off.
+    # (seeds 0-2), chosen from about 35 screened settings, with the torso bands 0.82 -> 0.72. False: off
+    # (slope, command); True in the stair task since session 40.
     soft_landing: bool = False
 
     def __post_init__(self) -> None:
@@ -290,6 +294,11 @@ class ControlConfig:
 # walking >= 1 m without a fall, at 0.14 / 0.22 / 0.26 m: flat 4/4/4; 0.3/0.05 4/4/4; 0.4/0.085 4/4/4;
 # 0.5/0.1 2/4/4; 0.5/0.125 0/4/4; 0.55/0.15 0/0/1; 0.5/-0.1 3/4/4; 0.55/-0.15 2/4/4 (0.16-0.20: between).
 # 0.22 is the lowest that walks every entry but the top one (BENCHMARKS.md "The stair swing height").
+# Since session 40 the stair task lands softly (ControlConfig.soft_landing) with a stance toe-pitch kd of 5
+# and a 0.24 m swing, the setting of session 39's screen (chosen there on the 8.5 cm descent at friction
+# 0.5), and pi_stair is a policy trained under it (retrain_s40/): natively the descent at friction 0.5 went
+# 0.19 -> 0.94, the 15 cm climb (not screened on) 3 of 32 -> 75 of 96 (seeds 0-5), the torso bands 0.82 ->
+# 0.73 (BENCHMARKS.md "pi_stair trained under the soft landing").
 # Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
@@ -311,7 +320,7 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.22, "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
+                "stair": {"swing_height": 0.24, "soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0), "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 
 def control_config(task: str) -> ControlConfig:

@@ -1,6 +1,6 @@
 """The two swing-target shapes of session 39 (ControlConfig.swing_touchdown_sweep and soft_landing,
-trajectory.swing_parts): off in every task; on, they keep the ellipse's end points and apex and change only
-how the target arrives at the landing point."""
+trajectory.swing_parts): the sweep off in every task, the soft landing on in the stair task only (session 40);
+on, they keep the ellipse's end points and apex and change only how the target arrives at the landing point."""
 
 import dataclasses
 import math
@@ -27,10 +27,11 @@ def _rate(cfg, tau, h=1e-6):
     return (trajectory.swing_point(hi, START, LAND, cfg, np) - trajectory.swing_point(lo, START, LAND, cfg, np)) / (hi - lo)
 
 
-def test_both_are_off_in_every_task_and_the_target_is_then_the_paper_ellipse():
+def test_the_sweep_is_off_everywhere_the_soft_landing_only_on_stairs_and_off_the_target_is_the_paper_ellipse():
     for task in ("slope", "stair", "command"):
         cfg = control_config(task)
-        assert cfg.swing_touchdown_sweep == 0.0 and cfg.soft_landing is False
+        assert cfg.swing_touchdown_sweep == 0.0 and cfg.soft_landing is (task == "stair")  # session 40
+        cfg = dataclasses.replace(cfg, soft_landing=False)
         for tau in np.linspace(0.0, 1.0, 11):
             np.testing.assert_allclose(trajectory.swing_point(tau, START, LAND, cfg, np), _paper(tau, cfg), atol=1e-12)
 
@@ -55,8 +56,9 @@ def test_the_touchdown_sweep_arrives_moving_forward_at_c_times_the_travel_and_ke
 
 
 def test_the_soft_landing_keeps_the_apex_and_comes_down_to_rest():
-    base = control_config("stair")
-    cfg = dataclasses.replace(base, soft_landing=True)
+    base = dataclasses.replace(control_config("stair"), soft_landing=False)
+    cfg = control_config("stair")
+    assert cfg.soft_landing
     for tau in np.linspace(0.0, 0.5, 6):  # the first half and the apex: the ellipse's
         np.testing.assert_allclose(trajectory.swing_point(tau, START, LAND, cfg, np), _paper(tau, base), atol=1e-12)
     for tau in np.linspace(0.55, 1.0, 10):
