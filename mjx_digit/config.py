@@ -297,8 +297,9 @@ class ControlConfig:
 # Since session 40 the stair task lands softly (ControlConfig.soft_landing) with a stance toe-pitch kd of 5
 # and a 0.24 m swing, the setting of session 39's screen (chosen there on the 8.5 cm descent at friction
 # 0.5), and pi_stair is a policy trained under it (retrain_s40/): natively the descent at friction 0.5 went
-# 0.19 -> 0.94, the 15 cm climb (not screened on) 3 of 32 -> 75 of 96 (seeds 0-5), the torso bands 0.82 ->
-# 0.73 (BENCHMARKS.md "pi_stair trained under the soft landing").
+# 0.19 -> 0.94 and the 15 cm climb 3 of 32 -> 41 of 96 (at_target/, box ground), at the price of the torso
+# bands (0.82 -> 0.73), 14 % more energy per metre and overspeed (0.5 m/s on stairs: 16 -> 10 of 16 walked;
+# BENCHMARKS.md "pi_stair trained under the soft landing").
 # Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
