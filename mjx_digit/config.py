@@ -321,7 +321,8 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.24, "soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0), "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
+                "stair": {"swing_height": 0.24, "soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0),
+                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
 
 
 def control_config(task: str) -> ControlConfig:
