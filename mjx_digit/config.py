@@ -204,7 +204,7 @@ class ControlConfig:
     # off (pi_command learns its step length from v_x^d, with l0 = 0).
     step_feedforward_speed: float | None = None
     # Gain of that feed-forward on v_x^d (session 37): the step length gets (gain v_x^d - speed) / step_frequency.
-    # 1.0 (stair): zero at the training speed, as above. pi_slope's matrix walks faster than it is told, 1.25
+    # 1.0: zero at the training speed, as above (the stair task 1.0 until session 40, then 1.13: TASK_CONTROL). pi_slope's matrix walks faster than it is told, 1.25
     # times its command on flat ground (native, 16 x 20 s: -0.01 m/s at 0, 0.24 at 0.2), and on the -13 deg
     # descent at friction 0.5 that overspeed is how it falls (traced: the speed creeps to 0.31-0.37 m/s, a
     # long fast step lands skidding and never sticks; 0 of 16 walk at 0.2, 16 of 16 when told 0.1). 1.25
@@ -299,7 +299,12 @@ class ControlConfig:
 # 0.5), and pi_stair is a policy trained under it (retrain_s40/): natively the descent at friction 0.5 went
 # 0.19 -> 0.94 and the 15 cm climb 3 of 32 -> 41 of 96 (at_target/, box ground), at the price of the torso
 # bands (0.82 -> 0.73), 14 % more energy per metre and overspeed (0.5 m/s on stairs: 16 -> 10 of 16 walked;
-# BENCHMARKS.md "pi_stair trained under the soft landing").
+# BENCHMARKS.md "pi_stair trained under the soft landing"). The overspeed is met as pi_slope's was (session 37,
+# step_feedforward_gain): it walked 1.13-1.15 times its command on its training stairs (0.227-0.230 m/s at 0.2,
+# robustness/ nominal, velocity/, train:stair), so the stair task's gain is that ratio, 1.13 (the same matrix
+# carried over; not chosen on any target cell). Native, 16 x 20 s: train:stair 0.230 -> 0.213 m/s, bands 0.73
+# -> 0.76; 0.5 m/s on stairs:0.4,0.085 10 -> 16 of 16 (0.55 -> 0.45 m/s); the 15 cm climb 41 -> 38 of 96
+# (seeds 0-5, within its standard error); mass 1.15 + friction 0.5 + 5 ms on the descent 0.31 -> 0.81.
 # Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
@@ -322,7 +327,8 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
                 "stair": {"swing_height": 0.24, "soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0),
-                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED}}
+                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED,
+                          "step_feedforward_gain": 1.13}}
 
 
 def control_config(task: str) -> ControlConfig:

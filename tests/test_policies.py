@@ -64,10 +64,11 @@ def test_terrain_policy_step_length_follows_a_slower_command():
 
 
 def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_task():
-    """(g v_x^d - 0.2) / f on the step length: with the gain g = 1 (stair) exactly zero at the training speed;
-    pi_slope's g = 1.25 gives 2 cm longer steps at 0.2 m/s and nothing at 0 (walking in place unchanged)."""
+    """(g v_x^d - 0.2) / f on the step length: with the gain g = 1 exactly zero at the training speed;
+    pi_slope's g = 1.25 gives 2 cm longer steps at 0.2 m/s and nothing at 0 (walking in place unchanged);
+    pi_stair's 1.13 (session 40: its measured overspeed ratio) 1 cm."""
     rng = np.random.default_rng(0)
-    assert evaluation.control_config("stair").step_feedforward_gain == 1.0
+    assert evaluation.control_config("stair").step_feedforward_gain == pytest.approx(1.13)
     assert evaluation.control_config("slope").step_feedforward_gain == 1.25
     for task in policy.TASKS:
         cfg = evaluation.control_config(task)
@@ -81,8 +82,8 @@ def test_step_feedforward_is_zero_at_the_training_speed_and_off_for_the_command_
                 np.testing.assert_array_equal(at(v), at(v, off))
             continue
         g, f = cfg.step_feedforward_gain, cfg.step_frequency
-        if g == 1.0:
-            np.testing.assert_array_equal(at(v0), at(v0, off))  # the training speed: unchanged, to the bit
+        unit = dataclasses.replace(cfg, step_feedforward_gain=1.0)
+        np.testing.assert_array_equal(at(v0, unit), at(v0, off))  # g = 1, the training speed: unchanged, to the bit
         for v in (0.0, 0.1, 0.2):
             np.testing.assert_allclose(at(v) - at(v, off), [(g * v - 0.2) / f, 0, 0, 0, 0], atol=1e-7)
     slope = evaluation.control_config("slope")
@@ -175,7 +176,7 @@ def test_slope_policy_walks_up_20_deg_with_the_landing_on_the_support_plane():
 
 
 def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
-    """The stair swing height 0.22 m (config.TASK_CONTROL, was 0.14): at 0.14 the swing foot's front edge
+    """The stair swing height 0.22 m (config.TASK_CONTROL, was 0.14; 0.24 with the soft landing since session 40): at 0.14 the swing foot's front edge
     topped out at 0.116 m and stubbed taller risers; the committed pi_stair fell at the first 12.5 cm riser
     in 4 of 4 native episodes (under 1.3 m each), and at 0.22 walked 20 s in 4 of 4. The risers stand at
     x = 0.5, 1.0, 1.5, ...: 3 m in 20 s is six of them climbed. (Session 28's pi_stair walks the commanded
@@ -184,3 +185,14 @@ def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.5,0.125", "--seconds", "20",
              "--episodes", "1", "--backend", "mujoco")
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 3.0, s
+
+
+def test_stair_policy_walks_down_the_stairs_at_friction_half_with_the_soft_landing():
+    """Since session 40 the stair task lands softly (config.TASK_CONTROL: soft_landing, stance toe-pitch kd 5,
+    0.24 m swing) and pi_stair was trained under it: down 8.5 cm risers with both sliding coefficients at 0.5
+    it walks 15 of 16 native 20 s episodes (robustness/), where session 28's pi_stair under the ellipse walked 3
+    of 16 (slipping off the treads' edges). Two episodes of 10 s: four risers down from x = 0.5 m."""
+    s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.4,-0.085", "--dynamics", "friction=0.5",
+             "--seconds", "10", "--episodes", "2", "--backend", "mujoco", "--seed", "0")
+    assert evaluation.control_config("stair").soft_landing
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 1.5, s
