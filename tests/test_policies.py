@@ -190,8 +190,8 @@ def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
 def test_stair_policy_walks_down_the_stairs_at_friction_half_with_the_soft_landing():
     """Since session 40 the stair task lands softly (config.TASK_CONTROL: soft_landing, stance toe-pitch kd 5,
     0.24 m swing) and pi_stair was trained under it: down 8.5 cm risers with both sliding coefficients at 0.5
-    it walks 15 of 16 native 20 s episodes (robustness/), where session 28's pi_stair under the ellipse walked 3
-    of 16 (slipping off the treads' edges). Two episodes of 10 s: four risers down from x = 0.5 m."""
+    it walks 16 of 16 native 20 s episodes (robustness/), where session 28's pi_stair under the ellipse walked 3
+    of 16 (and 0 of these two). Two episodes of 10 s: four risers down from x = 0.5 m."""
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.4,-0.085", "--dynamics", "friction=0.5",
              "--seconds", "10", "--episodes", "2", "--backend", "mujoco", "--seed", "0")
     assert evaluation.control_config("stair").soft_landing
