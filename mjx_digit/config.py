@@ -204,7 +204,8 @@ class ControlConfig:
     # off (pi_command learns its step length from v_x^d, with l0 = 0).
     step_feedforward_speed: float | None = None
     # Gain of that feed-forward on v_x^d (session 37): the step length gets (gain v_x^d - speed) / step_frequency.
-    # 1.0: zero at the training speed, as above (the stair task 1.0 until session 40, then 1.13: TASK_CONTROL). pi_slope's matrix walks faster than it is told, 1.25
+    # 1.0: zero at the training speed, as above (the stair task until session 40, now 1.13: TASK_CONTROL).
+    # pi_slope's matrix walks faster than it is told, 1.25
     # times its command on flat ground (native, 16 x 20 s: -0.01 m/s at 0, 0.24 at 0.2), and on the -13 deg
     # descent at friction 0.5 that overspeed is how it falls (traced: the speed creeps to 0.31-0.37 m/s, a
     # long fast step lands skidding and never sticks; 0 of 16 walk at 0.2, 16 of 16 when told 0.1). 1.25
