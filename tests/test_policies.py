@@ -177,8 +177,9 @@ def test_slope_policy_walks_up_20_deg_with_the_landing_on_the_support_plane():
 
 def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
     """The stair swing height 0.22 m (config.TASK_CONTROL, was 0.14; 0.24 with the soft landing since session
-    40): at 0.14 the swing foot's front edge topped out at 0.116 m and stubbed taller risers; the committed pi_stair fell at the first 12.5 cm riser
-    in 4 of 4 native episodes (under 1.3 m each), and at 0.22 walked 20 s in 4 of 4. The risers stand at
+    40): at 0.14 the swing foot's front edge topped out at 0.116 m and stubbed taller risers; the committed
+    pi_stair fell at the first 12.5 cm riser in 4 of 4 native episodes (under 1.3 m each), and at 0.22 walked
+    20 s in 4 of 4. The risers stand at
     x = 0.5, 1.0, 1.5, ...: 3 m in 20 s is six of them climbed. (Session 28's pi_stair walks the commanded
     0.2 m/s here, 3.5-4 m in 20 s, where the previous one ran to 0.25 m/s; over 10 s it made 1.44 m, two
     risers, so the check is over 20 s.)"""
