@@ -197,3 +197,15 @@ def test_stair_policy_walks_down_the_stairs_at_friction_half_with_the_soft_landi
              "--seconds", "10", "--episodes", "2", "--backend", "mujoco", "--seed", "0")
     assert evaluation.control_config("stair").soft_landing
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 1.5, s
+
+
+def test_slope_policy_walks_down_13_deg_at_friction_half_with_the_stair_landing():
+    """Since session 41 the slope task lands as the stair task does (config.TASK_CONTROL: soft landing, stance
+    toe-pitch kd 5), the committed pi_slope's matrix carried over: on the -13 deg descent with both sliding
+    coefficients at 0.5 it walks 48 of 48 native 20 s episodes (seeds 0-2), where under the ellipse it walked 30
+    of 48 and 0 of these two (seed 2; 1.26 m before the first fall)."""
+    s = _run("--policy", str(POLICIES / "slope.npz"), "--terrain", "slope:-13", "--dynamics", "friction=0.5",
+             "--seconds", "20", "--episodes", "2", "--backend", "mujoco", "--seed", "2")
+    cfg = evaluation.control_config("slope")
+    assert cfg.soft_landing and cfg.stance_kd[4] == 5.0
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s

@@ -1,5 +1,6 @@
 """The two swing-target shapes of session 39 (ControlConfig.swing_touchdown_sweep and soft_landing,
-trajectory.swing_parts): the sweep off in every task, the soft landing on in the stair task only (session 40);
+trajectory.swing_parts): the sweep off in every task, the soft landing on in the two terrain tasks (stair since
+session 40, slope since 41) and off in the command task;
 on, they keep the ellipse's end points and apex and change only how the target arrives at the landing point."""
 
 import dataclasses
@@ -27,17 +28,19 @@ def _rate(cfg, tau, h=1e-6):
     return (trajectory.swing_point(hi, START, LAND, cfg, np) - trajectory.swing_point(lo, START, LAND, cfg, np)) / (hi - lo)
 
 
-def test_the_sweep_is_off_everywhere_the_soft_landing_only_on_stairs_and_off_the_target_is_the_paper_ellipse():
+def test_the_sweep_is_off_everywhere_the_soft_landing_only_on_terrain_tasks_and_off_the_target_is_the_paper_ellipse():
     for task in ("slope", "stair", "command"):
         cfg = control_config(task)
-        assert cfg.swing_touchdown_sweep == 0.0 and cfg.soft_landing is (task == "stair")  # session 40
+        assert cfg.swing_touchdown_sweep == 0.0 and cfg.soft_landing is (task != "command")  # sessions 40, 41
+        # the terrain tasks land with the same stance toe-pitch damping (kd 5); the command task the default 0
+        assert cfg.stance_kd[4] == (5.0 if task != "command" else 0.0)
         cfg = dataclasses.replace(cfg, soft_landing=False)
         for tau in np.linspace(0.0, 1.0, 11):
             np.testing.assert_allclose(trajectory.swing_point(tau, START, LAND, cfg, np), _paper(tau, cfg), atol=1e-12)
 
 
 def test_the_touchdown_sweep_arrives_moving_forward_at_c_times_the_travel_and_keeps_the_ends():
-    base = control_config("slope")
+    base = dataclasses.replace(control_config("slope"), soft_landing=False)  # the sweep alone on the ellipse
     cfg = dataclasses.replace(base, swing_touchdown_sweep=0.5)
     for tau in (0.0, 1.0):
         np.testing.assert_allclose(trajectory.swing_point(tau, START, LAND, cfg, np), _paper(tau, base), atol=1e-12)
