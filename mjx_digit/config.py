@@ -306,11 +306,11 @@ class ControlConfig:
 # carried over; not chosen on any target cell). Native, 16 x 20 s: train:stair 0.230 -> 0.213 m/s, bands 0.73
 # -> 0.76; 0.5 m/s on stairs:0.4,0.085 10 -> 16 of 16 (0.55 -> 0.45 m/s); the 15 cm climb 41 -> 38 of 96
 # (seeds 0-5, within its standard error); mass 1.15 + friction 0.5 + 5 ms on the descent 0.31 -> 0.81.
-# Since session 41 the slope task lands as the stair task does (soft landing, stance toe-pitch kd 5; the swing
-# height stays the default), the committed pi_slope's matrix carried over: a transfer of the stair task's
-# validated landing, not a setting searched on a slope cell (two candidates screened: the soft landing alone,
-# and with the kd; the pair kept, the stair task's). Native, 16 x 20 s: slope:-13 at friction 0.5, seeds 0-2,
-# 30 -> 48 of 48 (BENCHMARKS.md "pi_slope lands as pi_stair does").
+# Since session 41 the slope task lands as the stair task does (TERRAIN_LANDING; the slope task's swing height
+# stays the default), the committed pi_slope's matrix carried over: the stair task's landing, validated there by
+# training, transferred. Two variants were screened on slope:-13 at friction 0.5 (the soft landing alone, 46 of
+# 48; with the kd, 48 of 48; the ellipse 30 of 48; seeds 0-2, native 16 x 20 s) and the stair task's pair kept;
+# every other cell was measured after (BENCHMARKS.md "pi_slope lands as pi_stair does").
 # Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
@@ -328,13 +328,14 @@ class ControlConfig:
 # the start-up, adopted"). The terrain tasks keep the immediate drop to the walking leg length until their
 # folders are measured with it.
 TERRAIN_SPEED = 0.2  # m/s, the small positive v_x^d of terrain tasks (Section IV-B; EnvConfig.terrain_speed)
+# The terrain tasks' landing (sessions 40, 41): the swing target comes down at rest, the stance toe pitch damped.
+TERRAIN_LANDING = {"soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0)}
 TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.25,
-                          "landing_on_plane": True, "soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0)},
+                          "landing_on_plane": True, **TERRAIN_LANDING},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.24, "soft_landing": True, "stance_kd": (0.0, 10.0, 0.0, 40.0, 5.0, 0.0),
-                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED,
-                          "step_feedforward_gain": 1.13}}
+                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "step_frequency": 2.5,
+                          "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
 
 
 def control_config(task: str) -> ControlConfig:
