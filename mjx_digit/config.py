@@ -251,8 +251,9 @@ class ControlConfig:
     # matrices (trajectory.swing_parts; BENCHMARKS.md "Two swing-target shapes"), each chosen on the cell it is
     # meant to mend, so a policy trained under one is the test of it. Trained under (session 40, BENCHMARKS.md
     # "pi_stair trained under the soft landing"): the stair task uses the soft landing (with the toe-pitch kd 5
-    # and 0.24 m in TASK_CONTROL); pi_slope fine-tuned under the sweep lost the descent at friction 0.5 within
-    # six iterations (16 -> 0 of 16), so the sweep stays off (0) in every task.
+    # and 0.24 m in TASK_CONTROL), and since session 41 the slope task too (TERRAIN_LANDING); pi_slope
+    # fine-tuned under the sweep lost the descent at friction 0.5 within six iterations (16 -> 0 of 16), so the
+    # sweep stays off (0) in every task.
     # swing_touchdown_sweep c: the horizontal target becomes start + (land - start) (b(tau) + c tau^2 (tau - 1)),
     # the same end points, with a forward speed of c times the travel per unit phase at tau = 1 (the paper's
     # blend b arrives at rest in the hip frame). 0.5 took pi_slope's -13 deg descent at friction 0.5 from 52 to
@@ -262,7 +263,7 @@ class ControlConfig:
     # 0.5; a vertical target speed falling to zero at touchdown instead of h pi f). With a stance toe-pitch kd
     # of 5 and a swing height of 0.24 m it took pi_stair's 8.5 cm descent at friction 0.5 from 7 to 47 of 48
     # (seeds 0-2), chosen from about 35 screened settings, with the torso bands 0.82 -> 0.72. False: off
-    # (slope, command); True in the stair task since session 40.
+    # (command); True in the terrain tasks (config.TERRAIN_LANDING: stair since session 40, slope since 41).
     soft_landing: bool = False
 
     def __post_init__(self) -> None:
