@@ -145,6 +145,18 @@ class ControlConfig:
     # x and y by this phase and comes down vertically after it, so a riser met on the way down is stepped
     # onto at the full step length, not short of it.
     swing_lead: float = 1.0
+    # The swing lead while climbing (session 42; estimation.track_climb, trajectory.swing_lead_phase): the
+    # controller estimates from its own feet whether it is climbing (at each touchdown, how much higher the
+    # landing toe is than the stance toe, counted only where the landing foot is ahead of the stance foot;
+    # kept as max(that rise, climb_decay x the last estimate) at every phase reset, so it fades within a few
+    # steps of the last step-up), and the lead phase goes from swing_lead at an estimate of climb_rise[0] or
+    # less to climb_lead at climb_rise[1] or more. On a 15 cm staircase a step-up measures 0.07-0.27 m; the
+    # trailing foot of a descent lands on the tread above, up to 0.15 m higher but always behind the stance
+    # foot, which is why only a foot landing ahead counts (traced natively, BENCHMARKS.md "A swing lead for
+    # climbing"). 1.0: off (slope, command).
+    climb_lead: float = 1.0
+    climb_rise: tuple = (0.05, 0.10)  # m: the estimate at which the climbing lead starts, and where it is full
+    climb_decay: float = 0.8  # the estimate's factor per step
     # m, (x, y, z) of the ellipse centre with zero shifts. y: with zero lateral shifts a foot lands at
     # y = +-0.131 m (0.091 + 0.040), Digit's stance width (digit_facts.md section 12; 0.029, our first value,
     # put it at +-0.120: with that the model lost a standing sideways push a public Digit model survives,
@@ -269,6 +281,13 @@ class ControlConfig:
     def __post_init__(self) -> None:
         if not 0.0 < self.swing_lead <= 1.0:
             raise ValueError(f"ControlConfig.swing_lead must be a phase in (0, 1], got {self.swing_lead!r}")
+        if not 0.0 < self.climb_lead <= 1.0:
+            raise ValueError(f"ControlConfig.climb_lead must be a phase in (0, 1], got {self.climb_lead!r}")
+        lo, hi = self.climb_rise
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+            raise ValueError(f"ControlConfig.climb_rise must be (lo, hi) with 0 <= lo < hi, got {self.climb_rise!r}")
+        if not 0.0 <= self.climb_decay < 1.0:
+            raise ValueError(f"ControlConfig.climb_decay must be in [0, 1), got {self.climb_decay!r}")
         if not (math.isfinite(self.step_feedforward_gain) and self.step_feedforward_gain > 0.0):
             raise ValueError(f"ControlConfig.step_feedforward_gain must be a positive number, got {self.step_feedforward_gain!r}")
         if not (math.isfinite(self.first_step_rate) and self.first_step_rate >= 1.0):
@@ -335,7 +354,7 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True, **TERRAIN_LANDING},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "step_frequency": 2.5,
+                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "step_frequency": 2.5,
                           "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
 
 

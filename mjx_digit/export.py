@@ -69,7 +69,7 @@ EXTRA_FIELDS = tuple(key for key in FIELDS if key not in
                      ("M", "mask", "obs_mean", "obs_std", "task", "model_sha256", "version", "config"))
 ZERO_OR_ONE = "0|1"  # shape entry of OPTIONAL_FIELDS: a 1-D array of length 0 (the constant is off) or 1 (its value)
 # Controller constants added after the format (config.ControlConfig; sessions 15-32, the start-up pair 35,
-# the feed-forward gain 37, the swing-target shapes 39):
+# the feed-forward gain 37, the swing-target shapes 39, the climbing lead 42):
 # every export since session 34 (35, 37) carries them, a file written before lacks them and still loads (its
 # Policy has None there), and check_controller holds a file to each one it carries. Same format as FIELDS.
 OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
@@ -83,6 +83,9 @@ OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "first_step_rate": ((), "f"),  # the first step's phase rate, times the step frequency (1: off)
     "swing_touchdown_sweep": ((), "f"),  # the swing target's forward speed at touchdown, times its travel per phase (0: off)
     "soft_landing": ((), "b"),  # the swing lift's second half is h sin^2(pi tau)
+    "climb_lead": ((), "f"),  # the swing lead phase while climbing (1.0: off)
+    "climb_rise": ((2,), "f"),  # m: the climbing estimate where that lead starts and where it is full
+    "climb_decay": ((), "f"),  # the climbing estimate's factor per step
 }
 _FORMAT = {**FIELDS, **OPTIONAL_FIELDS}  # every field a file may hold: (shape, dtype kind)
 _SHA256 = re.compile(r"[0-9a-f]{64}")
@@ -126,6 +129,9 @@ class Policy:
     first_step_rate: np.ndarray | None = None
     swing_touchdown_sweep: np.ndarray | None = None
     soft_landing: np.ndarray | None = None
+    climb_lead: np.ndarray | None = None
+    climb_rise: np.ndarray | None = None
+    climb_decay: np.ndarray | None = None
 
     def act(self, obs) -> np.ndarray:
         """Policy output ``M @ ((obs - obs_mean) / obs_std)`` for obs of shape (12,) or (N, 12)."""
@@ -276,6 +282,9 @@ def controller_fields(ctrl, offset) -> dict:
         "first_step_rate": np.float32(c.first_step_rate),
         "swing_touchdown_sweep": np.float32(c.swing_touchdown_sweep),
         "soft_landing": np.bool_(c.soft_landing),
+        "climb_lead": np.float32(c.climb_lead),
+        "climb_rise": np.asarray(c.climb_rise, np.float32),
+        "climb_decay": np.float32(c.climb_decay),
     }
 
 

@@ -30,6 +30,7 @@ class GaitState(NamedTuple):
     start: object  # (3,) lift-off point of the swing toe (left-equivalent)
     vel: object  # (3,) filtered torso velocity in the heading frame
     time: object  # () s since the start of walking (control steps times control_dt; startup_offset)
+    climb: object  # () m, the climbing estimate (estimation.track_climb; ControlConfig.climb_lead)
 
 
 class JointCommand(NamedTuple):
@@ -103,6 +104,7 @@ def init_gait(robot: RobotState, xp) -> GaitState:
         start=robot.toe[0],
         vel=robot.vel,
         time=xp.asarray(0.0),
+        climb=xp.asarray(0.0),
     )
 
 
@@ -163,6 +165,7 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
         start=xp.where(reset, start_new, gs.start),
         vel=vel,
         time=gs.time + cfg.control_dt,
+        climb=estimation.track_climb(gs.climb, robot.toe, gs.swing, touchdown, reset, cfg, xp),
     )
 
 
@@ -209,7 +212,7 @@ def joint_command(gs: GaitState, robot: RobotState, action, cfg: ControlConfig, 
     land = trajectory.landing_parts(a, cfg, xp)
     if cfg.landing_on_plane:
         land = trajectory.on_support_plane(land, toe_st[0], plane[1], cfg, xp)
-    tx, ty, tz = trajectory.swing_parts(gs.tau, gs.start, land, cfg, xp)
+    tx, ty, tz = trajectory.swing_parts(gs.tau, gs.start, land, cfg, xp, gs.climb)
     hip_yaw = -a[1]  # the hip-yaw axis points down: +varphi (turn left) is -q_hy on the left leg
     hr, hp, knee = kinematics.leg_ik_parts(tx, ty, tz, hip_yaw, 1, xp)
     q_sw = kinematics.components(_pick(robot.q, gs.swing))  # measured swing-leg joints (side's own; times side: left-equivalent)

@@ -49,7 +49,7 @@ def on_support_plane(land, stance_x, alpha, cfg: ControlConfig, xp):
     return x, y, z - xp.tan(a) * (x - stance_x)
 
 
-def swing_point(tau, start, land, cfg: ControlConfig, xp):
+def swing_point(tau, start, land, cfg: ControlConfig, xp, climb=0.0):
     """Semi-ellipse from `start` (the lift-off point) to `land` at phase tau in [0, 1].
 
     Horizontal: start + (land - start) (1 - cos pi tau) / 2; vertical: the same blend plus
@@ -57,15 +57,27 @@ def swing_point(tau, start, land, cfg: ControlConfig, xp):
     x = x' - (l/2) cos(pi tau), z = z' + h sin(pi tau); starting from the measured lift-off point
     instead avoids a jump of the target when the previous step ended early (premature touchdown).
     """
-    return xp.stack(swing_parts(tau, start, land, cfg, xp))
+    return xp.stack(swing_parts(tau, start, land, cfg, xp, climb))
 
 
-def swing_parts(tau, start, land, cfg: ControlConfig, xp):
+def swing_lead_phase(climb, cfg: ControlConfig, xp):
+    """The phase by which the swing foot's horizontal travel ends: cfg.swing_lead, going linearly to
+    cfg.climb_lead as the climbing estimate `climb` (m; estimation.track_climb) goes from climb_rise[0] to
+    climb_rise[1]. A Python float where the climbing lead is off."""
+    if cfg.climb_lead >= cfg.swing_lead:
+        return cfg.swing_lead
+    lo, hi = cfg.climb_rise
+    return cfg.swing_lead - (cfg.swing_lead - cfg.climb_lead) * xp.clip((climb - lo) / (hi - lo), 0.0, 1.0)
+
+
+def swing_parts(tau, start, land, cfg: ControlConfig, xp, climb=0.0):
     """swing_point as its three components (x, y, z); start and land: (3,) arrays or their components
-    (the operations of the (3,) array expression, per component)."""
+    (the operations of the (3,) array expression, per component); climb: the climbing estimate (m) the
+    lead phase follows (swing_lead_phase; read only where cfg.climb_lead is on)."""
     tau = scalar(tau)
     b = 0.5 * (1.0 - xp.cos(math.pi * tau))
-    lead = b if cfg.swing_lead >= 1.0 else 0.5 * (1.0 - xp.cos(math.pi * xp.minimum(tau / cfg.swing_lead, 1.0)))
+    phase = swing_lead_phase(climb, cfg, xp)
+    lead = b if isinstance(phase, float) and phase >= 1.0 else 0.5 * (1.0 - xp.cos(math.pi * xp.minimum(tau / phase, 1.0)))
     if cfg.swing_touchdown_sweep != 0.0:  # zero at both ends, slope c at tau = 1 (ControlConfig)
         lead = lead + cfg.swing_touchdown_sweep * tau * tau * (tau - 1.0)
     sin_pi_tau = xp.sin(math.pi * tau)
