@@ -182,10 +182,12 @@ def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
     20 s in 4 of 4. The risers stand at
     x = 0.5, 1.0, 1.5, ...: 3 m in 20 s is six of them climbed. (Session 28's pi_stair walks the commanded
     0.2 m/s here, 3.5-4 m in 20 s, where the previous one ran to 0.25 m/s; over 10 s it made 1.44 m, two
-    risers, so the check is over 20 s.)"""
+    risers, so the check is over 20 s.) Since session 42 the climbing lead (config.ControlConfig.climb_lead)
+    climbs more slowly: over 8 native episodes (seed 0) 2.81 m on average, 2.05 m at least, where without it
+    3.57 and 2.96 m; this one walks 2.05 m, four risers."""
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.5,0.125", "--seconds", "20",
              "--episodes", "1", "--backend", "mujoco")
-    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 3.0, s
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
 
 
 def test_stair_policy_walks_down_the_stairs_at_friction_half_with_the_soft_landing():
@@ -208,4 +210,15 @@ def test_slope_policy_walks_down_13_deg_at_friction_half_with_the_stair_landing(
              "--seconds", "20", "--episodes", "2", "--backend", "mujoco", "--seed", "2")
     cfg = evaluation.control_config("slope")
     assert cfg.soft_landing and cfg.stance_kd[4] == 5.0
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
+
+
+def test_stair_policy_climbs_15_cm_risers_with_the_climbing_lead():
+    """Since session 42 the stair task's swing lead goes to 0.75 while the controller's own climbing estimate
+    says it climbs (config.ControlConfig.climb_lead): up 15 cm risers from x = 0.4 m the committed pi_stair
+    walked 20 s in 38 of 96 native episodes (seeds 0-5) without it and 77 of 96 with it (BENCHMARKS.md "A swing
+    lead for climbing"). These four (seed 1) walked 4 of 4 with it and 1 of 4 without it."""
+    assert evaluation.control_config("stair").climb_lead == 0.75
+    s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.4,0.15", "--seconds", "20",
+             "--episodes", "4", "--backend", "mujoco", "--seed", "1", "--workers", "2")
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
