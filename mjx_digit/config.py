@@ -153,9 +153,10 @@ class ControlConfig:
     # less to climb_lead at climb_rise[1] or more. On a 15 cm staircase a step-up measures 0.07-0.27 m; the
     # trailing foot of a descent lands on the tread above, up to 0.15 m higher but always behind the stance
     # foot, which is why only a foot landing ahead counts (traced natively, BENCHMARKS.md "A swing lead for
-    # climbing"). 1.0: off (slope, command).
+    # climbing"). climb_rise: first (0.05, 0.10), which lost 8.5 cm risers at friction 0.5 (1.00 -> 0.69), a
+    # riser the paper's ellipse clears; (0.08, 0.15) leaves those to the ellipse. 1.0: off (slope, command).
     climb_lead: float = 1.0
-    climb_rise: tuple = (0.05, 0.10)  # m: the estimate at which the climbing lead starts, and where it is full
+    climb_rise: tuple = (0.08, 0.15)  # m: the estimate at which the climbing lead starts, and where it is full
     climb_decay: float = 0.8  # the estimate's factor per step
     # m, (x, y, z) of the ellipse centre with zero shifts. y: with zero lateral shifts a foot lands at
     # y = +-0.131 m (0.091 + 0.040), Digit's stance width (digit_facts.md section 12; 0.029, our first value,

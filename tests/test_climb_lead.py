@@ -30,7 +30,7 @@ def _track(climb, toe, swing, touchdown, reset, cfg=CFG, xp=np):
 
 
 def test_the_lead_is_on_in_the_stair_task_only():
-    assert CFG.climb_lead == 0.75 and CFG.climb_rise == (0.05, 0.10) and CFG.climb_decay == 0.8
+    assert CFG.climb_lead == 0.75 and CFG.climb_rise == (0.08, 0.15) and CFG.climb_decay == 0.8
     for task in ("slope", "command"):
         assert control_config(task).climb_lead == 1.0  # off
         assert trajectory.swing_lead_phase(0.2, control_config(task), np) == 1.0
@@ -68,9 +68,9 @@ def test_the_estimate_fades_at_each_reset_and_holds_between():
 
 def test_the_lead_phase_follows_the_estimate_and_the_target_keeps_its_ends():
     assert trajectory.swing_lead_phase(0.0, CFG, np) == 1.0
-    assert trajectory.swing_lead_phase(0.05, CFG, np) == pytest.approx(1.0)
-    assert trajectory.swing_lead_phase(0.075, CFG, np) == pytest.approx(0.875)
-    assert trajectory.swing_lead_phase(0.10, CFG, np) == pytest.approx(0.75)
+    assert trajectory.swing_lead_phase(0.08, CFG, np) == pytest.approx(1.0)
+    assert trajectory.swing_lead_phase(0.115, CFG, np) == pytest.approx(0.875)
+    assert trajectory.swing_lead_phase(0.15, CFG, np) == pytest.approx(0.75)
     assert trajectory.swing_lead_phase(0.3, CFG, np) == pytest.approx(0.75)
     flat = [trajectory.swing_point(t, START, LAND, CFG, np, 0.0) for t in np.linspace(0, 1, 21)]
     ref = [trajectory.swing_point(t, START, LAND, CFG, np) for t in np.linspace(0, 1, 21)]

@@ -65,7 +65,7 @@ def test_the_rate_travels_in_the_policy_file_and_a_mismatch_is_refused(tmp_path)
     # the file predates the swing-target shapes (session 39) and the climbing lead (42): recontrol writes them
     # too, as changes from None
     assert changed.pop("first_step_rate") == [2.0, 1.0]
-    assert changed.pop("climb_rise") == [None, pytest.approx([0.05, 0.10])]
+    assert changed.pop("climb_rise") == [None, pytest.approx([0.08, 0.15])]
     assert changed.pop("climb_decay") == [None, pytest.approx(0.8)]
     assert changed == {"swing_touchdown_sweep": [None, 0.0], "soft_landing": [None, False], "climb_lead": [None, 1.0]}
     assert float(export.load_policy(str(off)).first_step_rate) == 1.0

@@ -183,8 +183,8 @@ def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
     x = 0.5, 1.0, 1.5, ...: 3 m in 20 s is six of them climbed. (Session 28's pi_stair walks the commanded
     0.2 m/s here, 3.5-4 m in 20 s, where the previous one ran to 0.25 m/s; over 10 s it made 1.44 m, two
     risers, so the check is over 20 s.) Since session 42 the climbing lead (config.ControlConfig.climb_lead)
-    climbs more slowly: over 8 native episodes (seed 0) 2.81 m on average, 2.05 m at least, where without it
-    3.57 and 2.96 m; this one walks 2.05 m, four risers."""
+    climbs more slowly: over 8 native episodes (seed 0) 3.16 m on average, 2.46 m at least, where without it
+    3.57 and 2.96 m; this one walks 2.46 m, four risers."""
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.5,0.125", "--seconds", "20",
              "--episodes", "1", "--backend", "mujoco")
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
@@ -215,10 +215,11 @@ def test_slope_policy_walks_down_13_deg_at_friction_half_with_the_stair_landing(
 
 def test_stair_policy_climbs_15_cm_risers_with_the_climbing_lead():
     """Since session 42 the stair task's swing lead goes to 0.75 while the controller's own climbing estimate
-    says it climbs (config.ControlConfig.climb_lead): up 15 cm risers from x = 0.4 m the committed pi_stair
-    walked 20 s in 38 of 96 native episodes (seeds 0-5) without it and 77 of 96 with it (BENCHMARKS.md "A swing
-    lead for climbing"). These four (seed 1) walked 4 of 4 with it and 1 of 4 without it."""
-    assert evaluation.control_config("stair").climb_lead == 0.75
+    says it climbs tall risers (config.ControlConfig.climb_lead, climb_rise): up 15 cm risers from x = 0.4 m the
+    committed pi_stair walked 20 s in 38 of 96 native episodes (seeds 0-5) without it and 67 of 96 with it
+    (BENCHMARKS.md "A swing lead for climbing"). These eight (seed 4) walked 8 of 8 with it and 4 of 8 without."""
+    cfg = evaluation.control_config("stair")
+    assert cfg.climb_lead == 0.75 and cfg.climb_rise == (0.08, 0.15)
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.4,0.15", "--seconds", "20",
-             "--episodes", "4", "--backend", "mujoco", "--seed", "1", "--workers", "2")
-    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
+             "--episodes", "8", "--backend", "mujoco", "--seed", "4", "--workers", "2")
+    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.5, s
