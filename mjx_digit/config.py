@@ -332,6 +332,11 @@ class ControlConfig:
 # training, transferred. Two variants were screened on slope:-13 at friction 0.5 (the soft landing alone, 46 of
 # 48; with the kd, 48 of 48; the ellipse 30 of 48; seeds 0-2, native 16 x 20 s) and the stair task's pair kept;
 # every other cell was measured after (BENCHMARKS.md "pi_slope lands as pi_stair does").
+# Since session 42 the stair task's swing lead goes to 0.75 while it climbs tall risers (ControlConfig.climb_lead),
+# the committed pi_stair's matrix carried over: natively the 15 cm climb 38 -> 67 of 96 (seeds 0-5), its limit
+# +0.137 -> +0.145 m, every robustness cell >= 0.81 as before, tall risers climbed more slowly (12.5 cm: 3.57 ->
+# 3.16 m in 20 s). Its thresholds were raised once after the first pair lost a robustness cell (BENCHMARKS.md
+# "A swing lead for climbing", where the cells looked at while choosing are named).
 # Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
