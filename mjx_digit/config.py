@@ -284,7 +284,8 @@ class ControlConfig:
             raise ValueError(f"ControlConfig.swing_lead must be a phase in (0, 1], got {self.swing_lead!r}")
         if not 0.0 < self.climb_lead <= 1.0:
             raise ValueError(f"ControlConfig.climb_lead must be a phase in (0, 1], got {self.climb_lead!r}")
-        lo, hi = self.climb_rise
+        rise = tuple(self.climb_rise) if isinstance(self.climb_rise, (tuple, list)) else ()
+        lo, hi = rise if len(rise) == 2 else (math.nan, math.nan)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
             raise ValueError(f"ControlConfig.climb_rise must be (lo, hi) with 0 <= lo < hi, got {self.climb_rise!r}")
         if not 0.0 <= self.climb_decay < 1.0:

@@ -101,7 +101,8 @@ def test_it_runs_in_jax_under_jit_as_in_numpy():
 @pytest.mark.parametrize("change, match", [
     (dict(climb_lead=0.0), "climb_lead"), (dict(climb_lead=1.5), "climb_lead"), (dict(climb_lead=math.nan), "climb_lead"),
     (dict(climb_rise=(0.1, 0.05)), "climb_rise"), (dict(climb_rise=(-0.01, 0.05)), "climb_rise"),
-    (dict(climb_rise=(0.0, math.inf)), "climb_rise"),
+    (dict(climb_rise=(0.0, math.inf)), "climb_rise"), (dict(climb_rise=(0.05,)), "climb_rise"),
+    (dict(climb_rise=0.1), "climb_rise"), (dict(climb_decay=math.nan), "climb_decay"),
     (dict(climb_decay=1.0), "climb_decay"), (dict(climb_decay=-0.1), "climb_decay"),
 ])
 def test_bad_climbing_constants_are_refused(change, match):
