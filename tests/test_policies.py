@@ -217,9 +217,12 @@ def test_stair_policy_climbs_15_cm_risers_with_the_climbing_lead():
     """Since session 42 the stair task's swing lead goes to 0.75 while the controller's own climbing estimate
     says it climbs tall risers (config.ControlConfig.climb_lead, climb_rise): up 15 cm risers from x = 0.4 m the
     committed pi_stair walked 20 s in 38 of 96 native episodes (seeds 0-5) without it and 67 of 96 with it
-    (BENCHMARKS.md "A swing lead for climbing"). These eight (seed 4) walked 8 of 8 with it and 4 of 8 without."""
+    (BENCHMARKS.md "A swing lead for climbing"). A single episode there is a coin weighted 0.7, and which
+    episodes walk moves with the last bits of the start (XLA's optimisation flags, Makefile TEST_XLA_FLAGS, change
+    them), so this counts 48: with the lead 34 of 48 (36 under the test flags), without it 24 (21); the bar, 30,
+    lies between."""
     cfg = evaluation.control_config("stair")
     assert cfg.climb_lead == 0.75 and cfg.climb_rise == (0.08, 0.15)
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.4,0.15", "--seconds", "20",
-             "--episodes", "8", "--backend", "mujoco", "--seed", "4", "--workers", "2")
-    assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.5, s
+             "--episodes", "48", "--backend", "mujoco", "--seed", "0", "--workers", "2")
+    assert s["success_rate"] >= 30 / 48, s
