@@ -53,12 +53,11 @@ def track_support_plane(plane_acc, foot_rp, stance, in_contact, cfg: ControlConf
     return xp.where(in_contact, xp.stack([p[0] + a * (rp[0] - p[0]), p[1] + a * (rp[1] - p[1])]), plane_acc)
 
 
-def track_climb(climb, toe, swing, touchdown, reset, cfg: ControlConfig, xp):
+def track_climb(climb, toe_sw, toe_st, touchdown, reset, cfg: ControlConfig, xp):
     """The climbing estimate (m; ControlConfig.climb_lead), updated at a phase reset: at a touchdown of the
-    swing leg `swing` the rise of its toe over the stance toe (toe: (2, 3), hip frames in the torso frame, the
-    hips side by side), where it lands ahead of the stance toe (else 0: a descent's trailing foot lands on the
-    tread above, behind), kept as max(rise, climb_decay * climb); between resets unchanged."""
-    sw = components(xp.where(swing == 0, toe[0], toe[1]))
-    st = components(xp.where(swing == 0, toe[1], toe[0]))
+    swing leg the rise of its toe `toe_sw` over the stance toe `toe_st` ((3,) each, hip frames in the torso
+    frame, the hips side by side), where it lands ahead of the stance toe (else 0: a descent's trailing foot
+    lands on the tread above, behind), kept as max(rise, climb_decay * climb); between resets unchanged."""
+    sw, st = components(toe_sw), components(toe_st)
     rise = xp.where(touchdown & (sw[0] > st[0]), sw[2] - st[2], 0.0)
     return xp.where(reset, xp.maximum(rise, cfg.climb_decay * climb), climb)

@@ -165,7 +165,8 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
         start=xp.where(reset, start_new, gs.start),
         vel=vel,
         time=gs.time + cfg.control_dt,
-        climb=estimation.track_climb(gs.climb, robot.toe, gs.swing, touchdown, reset, cfg, xp),
+        climb=estimation.track_climb(gs.climb, _pick(robot.toe, gs.swing), _pick(robot.toe, stance), touchdown, reset,
+                                     cfg, xp),
     )
 
 

@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_digit import estimation, trajectory
+from mjx_digit import estimation, gait, trajectory
 from mjx_digit.config import ControlConfig, control_config
 
 START, LAND = np.array([-0.12, 0.05, -0.90]), np.array([0.10, 0.03, -0.87])
@@ -25,8 +25,10 @@ def _toes(swing_xz, stance_xz, swing=0):
 
 
 def _track(climb, toe, swing, touchdown, reset, cfg=CFG, xp=np):
-    return float(estimation.track_climb(xp.asarray(climb), xp.asarray(toe), xp.asarray(swing),
-                                        xp.asarray(touchdown), xp.asarray(reset), cfg, xp))
+    """track_climb with the swing and stance toes picked from `toe` as gait.update_phase picks them."""
+    return float(estimation.track_climb(xp.asarray(climb), gait._pick(xp.asarray(toe), swing),
+                                        gait._pick(xp.asarray(toe), 1 - swing), xp.asarray(touchdown),
+                                        xp.asarray(reset), cfg, xp))
 
 
 def test_the_lead_is_on_in_the_stair_task_only():
@@ -88,7 +90,8 @@ def test_the_lead_phase_follows_the_estimate_and_the_target_keeps_its_ends():
 
 def test_it_runs_in_jax_under_jit_as_in_numpy():
     up = _toes((0.10, -0.75), (-0.02, -0.90), 1)
-    f = jax.jit(lambda c, toe: estimation.track_climb(c, toe, jnp.int32(1), jnp.bool_(True), jnp.bool_(True), CFG, jnp))
+    f = jax.jit(lambda c, toe: estimation.track_climb(c, gait._pick(toe, jnp.int32(1)), gait._pick(toe, jnp.int32(0)),
+                                                      jnp.bool_(True), jnp.bool_(True), CFG, jnp))
     assert float(f(jnp.float32(0.0), jnp.asarray(up, jnp.float32))) == pytest.approx(0.15, abs=1e-6)
     g = jax.jit(lambda tau, c: trajectory.swing_point(tau, jnp.asarray(START, jnp.float32),
                                                       jnp.asarray(LAND, jnp.float32), CFG, jnp, c))
