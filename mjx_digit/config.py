@@ -158,6 +158,10 @@ class ControlConfig:
     climb_lead: float = 1.0
     climb_rise: tuple = (0.08, 0.15)  # m: the estimate at which the climbing lead starts, and where it is full
     climb_decay: float = 0.8  # the estimate's factor per step
+    # The step frequency while climbing (session 43; gait.update_phase): the phase rate goes from
+    # step_frequency at a climbing estimate of climb_rise[0] to climb_frequency (Hz) at climb_rise[1], the same
+    # ramp as the lead's. None: off (every task but stair).
+    climb_frequency: float | None = None
     # m, (x, y, z) of the ellipse centre with zero shifts. y: with zero lateral shifts a foot lands at
     # y = +-0.131 m (0.091 + 0.040), Digit's stance width (digit_facts.md section 12; 0.029, our first value,
     # put it at +-0.120: with that the model lost a standing sideways push a public Digit model survives,
@@ -290,6 +294,9 @@ class ControlConfig:
             raise ValueError(f"ControlConfig.climb_rise must be (lo, hi) with 0 <= lo < hi, got {self.climb_rise!r}")
         if not 0.0 <= self.climb_decay < 1.0:
             raise ValueError(f"ControlConfig.climb_decay must be in [0, 1), got {self.climb_decay!r}")
+        if self.climb_frequency is not None and not (isinstance(self.climb_frequency, (int, float))
+                                                     and math.isfinite(self.climb_frequency) and self.climb_frequency > 0.0):
+            raise ValueError(f"ControlConfig.climb_frequency must be None or a frequency > 0 (Hz), got {self.climb_frequency!r}")
         if not (math.isfinite(self.step_feedforward_gain) and self.step_feedforward_gain > 0.0):
             raise ValueError(f"ControlConfig.step_feedforward_gain must be a positive number, got {self.step_feedforward_gain!r}")
         if not (math.isfinite(self.first_step_rate) and self.first_step_rate >= 1.0):
@@ -338,6 +345,14 @@ class ControlConfig:
 # +0.137 -> +0.145 m, every robustness cell >= 0.81 as before, tall risers climbed more slowly (12.5 cm: 3.57 ->
 # 3.16 m in 20 s). Its thresholds were raised once after the first pair lost a robustness cell (BENCHMARKS.md
 # "A swing lead for climbing", where the cells looked at while choosing are named).
+# Since session 43 the stair task also steps faster while it climbs tall risers: 2.5 -> 3.0 Hz over the same
+# ramp of the climbing estimate (ControlConfig.climb_frequency), the committed matrix carried over. Screened
+# natively (16 x 20 s per seed, 15 cm climb) first as one frequency for every stair (2.2 / 2.5 / 2.8 / 3.0 /
+# 3.2 Hz on seeds 0-1: 24 / 24 / 26 / 28 / 24 of 32), which cost 8.5 cm risers at friction 0.5 (31 -> 27 of
+# 32); the climbing ramp keeps 2.5 Hz elsewhere. With it the 15 cm climb read 28 of 32 on seeds 0-1 (the
+# choosing seeds) and 147 of 160 on seeds 2-11 (88 of 96 on seeds 6-11, which nothing had been chosen on;
+# 73 of 96 before), 8.5 cm at friction 0.5 57 of 64 (62 of 64 before; BENCHMARKS.md "Stepping faster while
+# climbing").
 # Step frequency 2.0 -> 2.5 Hz on slopes (issue 15, session 25), the committed pi_slope's matrix (trained at
 # 2.0) carried over with experiments/recontrol.py. On +25 deg at 2.0 Hz the stance toe pitch ran into its
 # +34 deg stop (Digit's range) late in every stance: the shin leans forward over a foot already pitched up by
@@ -361,7 +376,7 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True, **TERRAIN_LANDING},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "step_frequency": 2.5,
+                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0, "step_frequency": 2.5,
                           "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
 
 

@@ -61,3 +61,10 @@ def track_climb(climb, toe_sw, toe_st, touchdown, reset, cfg: ControlConfig, xp)
     sw, st = components(toe_sw), components(toe_st)
     rise = xp.where(touchdown & (sw[0] > st[0]), sw[2] - st[2], 0.0)
     return xp.where(reset, xp.maximum(rise, cfg.climb_decay * climb), climb)
+
+
+def climb_ramp(climb, cfg: ControlConfig, xp):
+    """How far the climbing estimate `climb` (m; track_climb) is into cfg.climb_rise: 0 at climb_rise[0] or
+    below, 1 at climb_rise[1] or above, linear between (the climbing lead's and frequency's ramp)."""
+    lo, hi = cfg.climb_rise
+    return xp.clip((climb - lo) / (hi - lo), 0.0, 1.0)

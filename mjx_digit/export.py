@@ -69,7 +69,7 @@ EXTRA_FIELDS = tuple(key for key in FIELDS if key not in
                      ("M", "mask", "obs_mean", "obs_std", "task", "model_sha256", "version", "config"))
 ZERO_OR_ONE = "0|1"  # shape entry of OPTIONAL_FIELDS: a 1-D array of length 0 (the constant is off) or 1 (its value)
 # Controller constants added after the format (config.ControlConfig; sessions 15-32, the start-up pair 35,
-# the feed-forward gain 37, the swing-target shapes 39, the climbing lead 42):
+# the feed-forward gain 37, the swing-target shapes 39, the climbing lead 42, the climbing frequency 43):
 # every export since session 34 (35, 37) carries them, a file written before lacks them and still loads (its
 # Policy has None there), and check_controller holds a file to each one it carries. Same format as FIELDS.
 OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
@@ -86,6 +86,7 @@ OPTIONAL_FIELDS: dict[str, tuple[tuple[int, ...] | str, str]] = {
     "climb_lead": ((), "f"),  # the swing lead phase while climbing (1.0: off)
     "climb_rise": ((2,), "f"),  # m: the climbing estimate where that lead starts and where it is full
     "climb_decay": ((), "f"),  # the climbing estimate's factor per step
+    "climb_frequency": (ZERO_OR_ONE, "f"),  # Hz: the step frequency at the full climbing estimate (empty: off)
 }
 _FORMAT = {**FIELDS, **OPTIONAL_FIELDS}  # every field a file may hold: (shape, dtype kind)
 _SHA256 = re.compile(r"[0-9a-f]{64}")
@@ -132,6 +133,7 @@ class Policy:
     climb_lead: np.ndarray | None = None
     climb_rise: np.ndarray | None = None
     climb_decay: np.ndarray | None = None
+    climb_frequency: np.ndarray | None = None
 
     def act(self, obs) -> np.ndarray:
         """Policy output ``M @ ((obs - obs_mean) / obs_std)`` for obs of shape (12,) or (N, 12)."""
@@ -285,6 +287,7 @@ def controller_fields(ctrl, offset) -> dict:
         "climb_lead": np.float32(c.climb_lead),
         "climb_rise": np.asarray(c.climb_rise, np.float32),
         "climb_decay": np.float32(c.climb_decay),
+        "climb_frequency": _zero_or_one(c.climb_frequency),
     }
 
 

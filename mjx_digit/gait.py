@@ -133,6 +133,14 @@ def observation(robot: RobotState, gs: GaitState, command, xp):
     )
 
 
+def step_rate(climb, cfg: ControlConfig, xp):
+    """The phase rate (Hz): cfg.step_frequency, going to cfg.climb_frequency as the climbing estimate `climb`
+    goes through cfg.climb_rise (estimation.climb_ramp). A Python float where the climbing frequency is off."""
+    if cfg.climb_frequency is None or cfg.climb_frequency == cfg.step_frequency:
+        return cfg.step_frequency
+    return cfg.step_frequency + (cfg.climb_frequency - cfg.step_frequency) * estimation.climb_ramp(climb, cfg, xp)
+
+
 def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> GaitState:
     """Filters, contact, support plane, and the phase: tau advances at the step frequency and resets at
     the end of each step or on a premature touchdown of the swing foot (tau > touchdown_min_phase). The
@@ -144,13 +152,14 @@ def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> Ga
     contact = estimation.detect_contact(gs.contact, force, cfg, xp)
     stance = 1 - gs.swing
     plane_acc = estimation.track_support_plane(gs.plane_acc, robot.foot_rp, stance, _pick(contact, stance), cfg, xp)
+    freq = step_rate(gs.climb, cfg, xp)
     if cfg.first_step_rate == 1.0:
-        tau_next = gs.tau + cfg.step_frequency * cfg.control_dt
+        tau_next = gs.tau + freq * cfg.control_dt
     else:  # the first step from standing (swing 0 from time 0) at its own rate
         # it ends by time 1 / (rate f); a later left step starts after at least touchdown_min_phase of the
         # first step and of a right one, past that time (ControlConfig checks touchdown_min_phase (rate + 1) >= 1)
         first = (gs.swing == 0) & (gs.time < 1.0 / (cfg.first_step_rate * cfg.step_frequency) - 0.5 * cfg.control_dt)
-        tau_next = gs.tau + xp.where(first, cfg.first_step_rate, 1.0) * (cfg.step_frequency * cfg.control_dt)
+        tau_next = gs.tau + xp.where(first, cfg.first_step_rate, 1.0) * (freq * cfg.control_dt)
     touchdown = _pick(contact, gs.swing) & (gs.tau > cfg.touchdown_min_phase)
     reset = touchdown | (tau_next >= 1.0 - _PHASE_END_TOL)
     new_swing = xp.where(reset, stance, gs.swing).astype(xp.int32)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from mjx_digit import estimation
 from mjx_digit.config import ControlConfig
 from mjx_digit.kinematics import components, scalar
 
@@ -66,8 +67,7 @@ def swing_lead_phase(climb, cfg: ControlConfig, xp):
     climb_rise[1]. A Python float where the climbing lead is off."""
     if cfg.climb_lead >= cfg.swing_lead:
         return cfg.swing_lead
-    lo, hi = cfg.climb_rise
-    return cfg.swing_lead - (cfg.swing_lead - cfg.climb_lead) * xp.clip((climb - lo) / (hi - lo), 0.0, 1.0)
+    return cfg.swing_lead - (cfg.swing_lead - cfg.climb_lead) * estimation.climb_ramp(climb, cfg, xp)
 
 
 def swing_parts(tau, start, land, cfg: ControlConfig, xp, climb=0.0):

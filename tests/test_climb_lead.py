@@ -111,3 +111,36 @@ def test_it_runs_in_jax_under_jit_as_in_numpy():
 def test_bad_climbing_constants_are_refused(change, match):
     with pytest.raises(ValueError, match=match):
         dataclasses.replace(ControlConfig(), **change)
+
+
+def test_the_step_rate_follows_the_climbing_estimate_in_the_stair_task_only():
+    """ControlConfig.climb_frequency (session 43): 2.5 Hz up to climb_rise[0], 3.0 Hz from climb_rise[1]."""
+    assert CFG.climb_frequency == 3.0 and CFG.step_frequency == 2.5
+    assert gait.step_rate(0.0, CFG, np) == pytest.approx(2.5) and gait.step_rate(0.08, CFG, np) == pytest.approx(2.5)
+    assert gait.step_rate(0.115, CFG, np) == pytest.approx(2.75) and gait.step_rate(0.3, CFG, np) == pytest.approx(3.0)
+    for task in ("slope", "command"):  # off: the step frequency itself, a Python float, whatever the estimate
+        c = control_config(task)
+        assert c.climb_frequency is None and gait.step_rate(0.2, c, np) == c.step_frequency
+    f = jax.jit(lambda c: gait.step_rate(c, CFG, jnp))
+    for c in (0.0, 0.1, 0.2):
+        assert float(f(jnp.float32(c))) == pytest.approx(gait.step_rate(c, CFG, np), abs=1e-6)
+
+
+def test_the_phase_advances_at_the_climbing_rate():
+    """gait.update_phase: one control step adds step_rate(climb) dt to tau (no touchdown, mid-swing)."""
+    from mjx_digit.state import RobotState
+
+    z3 = np.zeros(3)
+    robot = RobotState(rpy=z3, gyro=z3, vel=z3, q=np.zeros((2, 8)), qd=np.zeros((2, 8)), spring=np.zeros(2),
+                       toe=np.array([[0.0, 0.1, -0.9], [0.0, -0.1, -0.9]]), foot_rp=np.zeros((2, 2)))
+    for climb, rate in ((0.0, 2.5), (0.2, 3.0)):  # the left leg swinging, its foot unloaded (no touchdown)
+        gs = gait.init_gait(robot, np)._replace(tau=np.asarray(0.3), climb=np.asarray(climb),
+                                                contact=np.array([False, True]), time=np.asarray(5.0))
+        nxt = gait.update_phase(gs, robot, CFG, np)
+        assert int(nxt.swing) == 0 and float(nxt.tau) == pytest.approx(0.3 + rate * CFG.control_dt)
+
+
+@pytest.mark.parametrize("value", [0.0, -3.0, math.nan, math.inf, "3"])
+def test_a_bad_climbing_frequency_is_refused(value):
+    with pytest.raises(ValueError, match="climb_frequency"):
+        dataclasses.replace(ControlConfig(), climb_frequency=value)

@@ -100,7 +100,7 @@ def test_a_file_is_held_to_the_later_controller_constants_it_carries_and_an_olde
                           (dict(first_step_rate=2.0), "first_step_rate"),
                           (dict(swing_touchdown_sweep=0.5), "swing_touchdown_sweep"), (dict(soft_landing=not ctrl.soft_landing), "soft_landing"),
                           (dict(climb_lead=0.9), "climb_lead"), (dict(climb_rise=(0.04, 0.10)), "climb_rise"),
-                          (dict(climb_decay=0.5), "climb_decay")):
+                          (dict(climb_decay=0.5), "climb_decay"), (dict(climb_frequency=3.0), "climb_frequency")):
         with pytest.raises(PolicyFileError, match=f"{field} = .* differs from this controller's"):
             export.check_controller(str(path), pol, dataclasses.replace(ctrl, **change))
     old = tmp_path / "old.npz"
