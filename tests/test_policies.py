@@ -184,7 +184,7 @@ def test_stair_policy_climbs_12_5_cm_risers_with_the_higher_swing():
     0.2 m/s here, 3.5-4 m in 20 s, where the previous one ran to 0.25 m/s; over 10 s it made 1.44 m, two
     risers, so the check is over 20 s.) Since session 42 the climbing lead (config.ControlConfig.climb_lead)
     climbs more slowly: over 8 native episodes (seed 0) 3.16 m on average, 2.46 m at least, where without it
-    3.57 and 2.96 m; this one walks 2.46 m, four risers."""
+    3.57 and 2.96 m; since session 43, stepping faster while it climbs (climb_frequency), 3.18 and 2.95 m."""
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.5,0.125", "--seconds", "20",
              "--episodes", "1", "--backend", "mujoco")
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
@@ -213,16 +213,17 @@ def test_slope_policy_walks_down_13_deg_at_friction_half_with_the_stair_landing(
     assert s["success_rate"] == 1.0 and s["distance_m_min"] >= 2.0, s
 
 
-def test_stair_policy_climbs_15_cm_risers_with_the_climbing_lead():
+def test_stair_policy_climbs_15_cm_risers_with_the_climbing_lead_and_frequency():
     """Since session 42 the stair task's swing lead goes to 0.75 while the controller's own climbing estimate
-    says it climbs tall risers (config.ControlConfig.climb_lead, climb_rise): up 15 cm risers from x = 0.4 m the
-    committed pi_stair walked 20 s in 38 of 96 native episodes (seeds 0-5) without it and 67 of 96 with it
-    (BENCHMARKS.md "A swing lead for climbing"). A single episode there is a coin weighted 0.7, and which
-    episodes walk moves with the last bits of the start (XLA's optimisation flags, Makefile TEST_XLA_FLAGS, change
-    them), so this counts 48: with the lead 34 of 48 (36 under the test flags), without it 24 (21); the bar, 30,
-    lies between."""
+    says it climbs tall risers (config.ControlConfig.climb_lead, climb_rise), and since session 43 it steps at
+    3.0 Hz instead of 2.5 there (climb_frequency): up 15 cm risers from x = 0.4 m the committed pi_stair walked
+    20 s in 38 of 96 native episodes (seeds 0-5) with neither, 140 of 192 (seeds 0-11) with the lead and 175 of
+    192 with both (BENCHMARKS.md "Stepping faster while climbing"). Which marginal episodes walk moves with the
+    last bits of the start (XLA's optimisation flags, Makefile TEST_XLA_FLAGS, change them), so this counts 48:
+    with both 42 of 48 (43 under the test flags), with the lead alone 34 (36), with neither 24 (21); the bar,
+    39, lies between."""
     cfg = evaluation.control_config("stair")
-    assert cfg.climb_lead == 0.75 and cfg.climb_rise == (0.08, 0.15)
+    assert cfg.climb_lead == 0.75 and cfg.climb_rise == (0.08, 0.15) and cfg.climb_frequency == 3.0
     s = _run("--policy", str(POLICIES / "stair.npz"), "--terrain", "stairs:0.4,0.15", "--seconds", "20",
              "--episodes", "48", "--backend", "mujoco", "--seed", "0", "--workers", "2")
-    assert s["success_rate"] >= 30 / 48, s
+    assert s["success_rate"] >= 39 / 48, s
