@@ -56,7 +56,7 @@ OWN_FOLDERS = {  # the folders only this task's policy is in
 RENDERS = {  # (terrain, seconds, video name, extra render arguments): README's videos of the task
     "slope": (("slope:13", 10, "slope13_trained", []), ("slope:25", 15, "slope25_trained", ["--ground", "hfield"])),
     "stair": (("stairs:0.4,0.085", 10, "stair_trained", []),
-              ("stairs:0.4,0.15", 15, "stair15_climb", ["--ground", "hfield"]),
+              ("stairs:0.4,0.15", 15, "stair15_climb", ["--ground", "hfield", "--seed", "1"]),
               ("slope:22", 15, "stair_policy_slope22", [])),
     "command": (("flat", 10, "command_trained", ["--speed", "0.4", "--heading-deg", "30"]),
                 ("flat", 10, "command_push120", ["--speed", "0", "--push", "120,0.1,90,4"])),
