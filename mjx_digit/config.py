@@ -294,8 +294,8 @@ class ControlConfig:
             raise ValueError(f"ControlConfig.climb_rise must be (lo, hi) with 0 <= lo < hi, got {self.climb_rise!r}")
         if not 0.0 <= self.climb_decay < 1.0:
             raise ValueError(f"ControlConfig.climb_decay must be in [0, 1), got {self.climb_decay!r}")
-        if self.climb_frequency is not None and not (isinstance(self.climb_frequency, (int, float))
-                                                     and math.isfinite(self.climb_frequency) and self.climb_frequency > 0.0):
+        f = self.climb_frequency
+        if f is not None and not (isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f) and f > 0.0):
             raise ValueError(f"ControlConfig.climb_frequency must be None or a frequency > 0 (Hz), got {self.climb_frequency!r}")
         if not (math.isfinite(self.step_feedforward_gain) and self.step_feedforward_gain > 0.0):
             raise ValueError(f"ControlConfig.step_feedforward_gain must be a positive number, got {self.step_feedforward_gain!r}")
@@ -376,8 +376,8 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True, **TERRAIN_LANDING},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0, "step_frequency": 2.5,
-                          "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
+                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0,
+                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
 
 
 def control_config(task: str) -> ControlConfig:

@@ -142,7 +142,8 @@ def step_rate(climb, cfg: ControlConfig, xp):
 
 
 def update_phase(gs: GaitState, robot: RobotState, cfg: ControlConfig, xp) -> GaitState:
-    """Filters, contact, support plane, and the phase: tau advances at the step frequency and resets at
+    """Filters, contact, support plane, and the phase: tau advances at the step frequency (step_rate: faster
+    while the climbing estimate says it climbs, where ControlConfig.climb_frequency is set) and resets at
     the end of each step or on a premature touchdown of the swing foot (tau > touchdown_min_phase). The
     first step from standing advances first_step_rate times faster (ControlConfig.first_step_rate)."""
     a = cfg.control_dt / (cfg.velocity_filter_tau + cfg.control_dt)

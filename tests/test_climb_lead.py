@@ -140,7 +140,7 @@ def test_the_phase_advances_at_the_climbing_rate():
         assert int(nxt.swing) == 0 and float(nxt.tau) == pytest.approx(0.3 + rate * CFG.control_dt)
 
 
-@pytest.mark.parametrize("value", [0.0, -3.0, math.nan, math.inf, "3"])
+@pytest.mark.parametrize("value", [0.0, -3.0, math.nan, math.inf, "3", True])
 def test_a_bad_climbing_frequency_is_refused(value):
     with pytest.raises(ValueError, match="climb_frequency"):
         dataclasses.replace(ControlConfig(), climb_frequency=value)
