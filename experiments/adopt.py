@@ -18,8 +18,9 @@ they saved first. This is the one recipe, per task, as those scripts and provena
 
 A step that fails stops the run with its name and exit status; the steps done are recorded in the work folder
 (`--work`, default runs/adopt_<task>/done.json, written atomically), so the same command again resumes after
-the last finished step (`--restart` starts over). Write the provenance.md entry by hand: what was replaced,
-why, and the code's commit.
+the last finished step (`--restart` runs every step again but `save`, which would otherwise move this run's own
+new entries into previous_<task>_policy.json). Write the provenance.md entry by hand: what was replaced, why,
+and the code's commit.
 """
 
 from __future__ import annotations
@@ -159,9 +160,10 @@ def run(task: str, note: str, work: pathlib.Path, results: pathlib.Path, render:
     step and returns its exit status (default: this interpreter, from the repository root)."""
     runner = runner or (lambda argv: subprocess.call([sys.executable, *argv], cwd=common.ROOT))
     steps = plan(task, work, render)
-    if restart and (work / "done.json").exists():
-        (work / "done.json").unlink()
     state = _state(work)
+    if restart:  # every measurement again; `save` only if it never ran: it would take this run's new entries
+        state = {"task": task, "done": ["save"] if "save" in state["done"] and state.get("task") == task else []}
+        common.write_json(work / "done.json", state)
     if state.get("task", task) != task:
         raise AdoptError(f"{work} holds an adoption of {state['task']!r}, not {task!r}: use another --work or --restart")
     ran = []
@@ -190,7 +192,7 @@ def main(argv=None) -> int:
     p.add_argument("--note", default="", help="why the previous at_target entries were replaced (kept with them)")
     p.add_argument("--work", type=pathlib.Path, default=None, help="the run's own folder (default runs/adopt_TASK)")
     p.add_argument("--no-render", action="store_true", help="skip the videos (rendering needs libosmesa6)")
-    p.add_argument("--restart", action="store_true", help="start over instead of resuming after the last step done")
+    p.add_argument("--restart", action="store_true", help="run every step again (but `save`, if it ran) instead of resuming")
     p.add_argument("--dry-run", action="store_true", help="print the steps and run nothing")
     p.add_argument("--json", action="store_true", help="with --dry-run: the steps as one JSON list")
     args = p.parse_args(argv)

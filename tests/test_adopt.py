@@ -79,6 +79,11 @@ def test_a_failed_step_stops_and_the_same_command_resumes(experiment_script, tmp
     assert ran[0] == "gate" and ran[-1] == "report" and calls == ran  # save and the finished steps not rerun
     # the entries were moved once: the resumed run did not move the (now empty) stair entries again
     assert len(json.loads((res / "at_target" / "previous_stair_policy.json").read_text())["entries"]) == 2
+    # --restart measures everything again but does not save again (that would move this run's new entries)
+    calls.clear()
+    again = ad.run("stair", "n", work, res, render=False, restart=True, runner=runner, log=lambda *a: None)
+    assert again[0] == "at_target_stair_up" and "save" not in again and again == calls
+    assert len(json.loads((res / "at_target" / "previous_stair_policy.json").read_text())["entries"]) == 2
     with pytest.raises(ad.AdoptError, match="holds an adoption of 'stair'"):
         ad.run("slope", "n", work, res, render=False, runner=runner, log=lambda *a: None)
     (work / "done.json").write_text("[]")
