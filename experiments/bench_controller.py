@@ -3,13 +3,17 @@ policy, trajectory, IK, ankle/torso regulation, PD, rewards) against bare `mjx.s
 batch and number of simulation steps. Prints one JSON line per batch size.
 
     python experiments/bench_controller.py 1024 4096 --task slope --seconds 2
+    python experiments/bench_controller.py 1024 --task stair --compare-climb-frequency   # with and without
 
-`--task slope|stair` runs on the per-member heightfield, `command` on the plane.
+`--task slope|stair` runs on the task's box ground, `command` on the plane (`ground.py`). `--compare-climb-frequency`
+(stair) times the task's controller and the same with `ControlConfig.climb_frequency` off (session 43's
+climbing frequency), each compiled once, alternately three times in one process, bare `mjx.step` beside.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 
@@ -22,7 +26,7 @@ mjx = _mjx_module()
 
 from mjx_digit import env as envlib
 from mjx_digit import cli_args, ground, policy, rollout, terrain
-from mjx_digit.config import EnvConfig
+from mjx_digit.config import EnvConfig, control_config
 from mjx_digit.model import indices, put_mjx
 
 
@@ -33,11 +37,15 @@ def _time(fn, *args, repeats=3):
     t0 = time.perf_counter()
     for _ in range(repeats):
         jax.block_until_ready(fn(*args))
-    return compile_s, (time.perf_counter() - t0) / repeats
+    return compile_s, (time.perf_counter() - t0) / repeats if repeats else float("nan")
 
 
-def bench(task: str, batch: int, seconds: float) -> dict:
-    env = envlib.Env(task, env=EnvConfig(episode_seconds=seconds))
+def _setup(task: str, batch: int, seconds: float, climb_frequency: bool = True):
+    """The jitted bare-physics and full-controller batches of `task` and their arguments."""
+    ctrl = control_config(task)
+    if not climb_frequency:
+        ctrl = dataclasses.replace(ctrl, climb_frequency=None)
+    env = envlib.Env(task, env=EnvConfig(episode_seconds=seconds), ctrl=ctrl)
     ix = indices()
     mx = put_mjx(env.mj_model())
     sim_steps = env.n_control * env.n_sub
@@ -61,10 +69,14 @@ def bench(task: str, batch: int, seconds: float) -> dict:
         run = lambda m, k, t: envlib.episode(env, m, M, zeros, ones, offset, k, t)  # noqa: E731
         return jax.vmap(run, in_axes=(axes, 0, 0))(mxb, keys, ters)
 
-    full = jax.jit(full)
-    c_bare, t_bare = _time(jax.jit(bare), mxb, keys)
-    c_full, t_full = _time(full, mxb, keys)
-    stats = full(mxb, keys)
+    return env, sim_steps, jax.jit(bare), jax.jit(full), (mxb, keys)
+
+
+def bench(task: str, batch: int, seconds: float) -> dict:
+    env, sim_steps, bare, full, args = _setup(task, batch, seconds)
+    c_bare, t_bare = _time(bare, *args)
+    c_full, t_full = _time(full, *args)
+    stats = full(*args)
     return {
         "task": task,
         "ground": env.ground,
@@ -80,11 +92,37 @@ def bench(task: str, batch: int, seconds: float) -> dict:
     }
 
 
+def compare_climb_frequency(task: str, batch: int, seconds: float, rounds: int = 3) -> list[dict]:
+    """The task's controller with and without its climbing frequency, each compiled once, then timed
+    alternately `rounds` times (with / without / with / ...), one row per timing, bare `mjx.step` beside."""
+    env_on, sim_steps, bare, full_on, args = _setup(task, batch, seconds)
+    _, _, _, full_off, _ = _setup(task, batch, seconds, climb_frequency=False)
+    compile_s = {"bare": _time(bare, *args, repeats=0)[0], "with": _time(full_on, *args, repeats=0)[0],
+                 "without": _time(full_off, *args, repeats=0)[0]}
+    rows = []
+    for r in range(rounds):
+        t_bare = _time(bare, *args)[1]
+        for label, fn in (("with", full_on), ("without", full_off)):
+            t = _time(fn, *args)[1]
+            rows.append({"task": task, "round": r, "climb_frequency": env_on.ctrl.climb_frequency if label == "with" else None,
+                         "ground": env_on.ground, "batch": batch, "sim_steps": sim_steps,
+                         "bare_steps_per_s": batch * sim_steps / t_bare, "controller_steps_per_s": batch * sim_steps / t,
+                         "controller_overhead_pct": 100.0 * (t / t_bare - 1.0), "compile_s": compile_s[label],
+                         "device": str(jax.devices()[0])})
+    return rows
+
+
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("batches", nargs="*", type=int, default=[16])
     p.add_argument("--task", default="slope", choices=policy.TASKS)
     p.add_argument("--seconds", type=cli_args.positive, default=2.0)
+    p.add_argument("--compare-climb-frequency", action="store_true",
+                   help="the task's controller with and without ControlConfig.climb_frequency, alternately, three "
+                        "times each (a task that has one)")
     a = p.parse_args()
+    if a.compare_climb_frequency and control_config(a.task).climb_frequency is None:
+        p.error(f"--compare-climb-frequency: task {a.task!r} has no climbing frequency (config.TASK_CONTROL)")
     for b in a.batches:
-        print(json.dumps(bench(a.task, b, a.seconds)), flush=True)
+        for row in (compare_climb_frequency(a.task, b, a.seconds) if a.compare_climb_frequency else [bench(a.task, b, a.seconds)]):
+            print(json.dumps(row), flush=True)
