@@ -444,7 +444,9 @@ class EnvConfig:
 @dataclasses.dataclass(frozen=True)
 class RandomizationConfig:
     """Dynamics randomisation of training episodes (randomize.py): every rollout its own draw, inside the
-    compiled iteration. Off by default until training with it is measured to do no worse (issue 15)."""
+    compiled iteration. `enabled` is off in a bare config (an `Env` built without it simulates the nominal
+    robot); the ARS trainer turns it on unless `--no-randomize` (issue 15: on trained no worse than off, BENCHMARKS.md
+    "Randomisation on vs off"), and the committed policies were trained with it."""
 
     enabled: bool = False
     mass_scale: tuple = (0.85, 1.15)  # every body's mass and inertia times U(lo, hi), each body its own
