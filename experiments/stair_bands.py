@@ -67,6 +67,55 @@ def tread_profile(x, height_err, live, start: float, length: float, band: float,
             "in_height_on_stairs": float(inside[on].mean()) if on.any() else None, "bins": rows}
 
 
+def riser_gap(rise: float, band: float) -> float:
+    """The climb through which the pelvis is outside the height band wherever it is along the stairs: from
+    `band` above its nominal height over one tread to `band` below it over the next, |rise| - 2 band (0 for
+    risers of 2 band or less)."""
+    return max(abs(rise) - 2 * band, 0.0)
+
+
+def climb_timing(pos, live, start: float, dt: float, gap: float, max_seconds: float = 2.0) -> dict:
+    """From the pelvis's logged world positions (..., T, 3) at control period dt, over live steps with the
+    pelvis past the first riser (x >= start): the mean forward speed and the shortest time in which the pelvis
+    rose by `gap` anywhere in any episode (None if it never did within max_seconds)."""
+    pos, live = np.asarray(pos, float), np.asarray(live, bool)
+    if pos.shape[:-1] != live.shape or pos.shape[-1] != 3:
+        raise ValueError(f"pos {pos.shape} is not live's shape {live.shape} plus (3,)")
+    if not (dt > 0 and gap >= 0 and max_seconds > 0):
+        raise ValueError(f"dt {dt} and max_seconds {max_seconds} must be positive, gap {gap} not negative")
+    pos, live = pos.reshape(-1, pos.shape[-2], 3), live.reshape(-1, live.shape[-1])
+    ok = live & (pos[..., 0] >= start) & np.isfinite(pos).all(-1)
+    pair = ok[:, 1:] & ok[:, :-1]
+    vx = (np.diff(pos[..., 0], axis=1) / dt)[pair]
+    z = np.where(ok, pos[..., 2], np.nan)
+    fastest = None
+    for k in range(1, int(round(max_seconds / dt)) + 1):
+        if k >= z.shape[1]:
+            break
+        with np.errstate(invalid="ignore"):
+            rose = np.nanmax(z[:, k:] - z[:, :-k]) if np.isfinite(z[:, k:] - z[:, :-k]).any() else -np.inf
+        if rose >= gap:
+            fastest = k * dt
+            break
+    return {"speed_mps": float(vx.mean()) if len(vx) else None, "fastest_gap_climb_s": fastest}
+
+
+def riser_bound(rise: float, length: float, band: float, speed: float, climb_seconds: float, share: float = 0.95) -> dict:
+    """What a pelvis must spend outside the height band on a staircase, whatever its controller.
+
+    Through the riser's gap (`riser_gap`) the pelvis is outside the band wherever it is along the stairs: over
+    the lower tread too high, over the upper one too low. Crossing one tread every length / speed s and taking
+    at least climb_seconds to rise through a gap, it spends at least climb_seconds of every tread outside the
+    band. Returns that least share of its steps on the stairs, and the time a pelvis may take through the gap
+    for `share` of them in the band (an upper bound on the in-band share, not a measurement)."""
+    if not (length > 0 and band > 0 and speed > 0 and climb_seconds >= 0 and 0 < share < 1):
+        raise ValueError(f"length {length}, band {band} and speed {speed} must be positive, climb_seconds "
+                         f"{climb_seconds} not negative and share {share} in (0, 1)")
+    gap = riser_gap(rise, band)
+    return {"gap_m": gap, "least_out_share": min(climb_seconds * speed / length, 1.0) if gap > 0 else 0.0,
+            "climb_seconds_allowed": (1 - share) * length / speed}
+
+
 def measure(args) -> dict:
     from mjx_digit import evaluation, export, terrain
     from mjx_digit.config import EvalConfig, TerrainConfig
@@ -86,9 +135,12 @@ def measure(args) -> dict:
     for i, ((length, rise), summary) in enumerate(zip(stairs, res.summaries)):
         prof = tread_profile(res.logs.pos[i][..., 0], res.logs.height[i] - env.nominal_height, res.logs.live[i],
                              start, length, band)
+        speeds = climb_timing(res.logs.pos[i], res.logs.live[i], start, env.ctrl.control_dt, riser_gap(rise, band))
+        bound = (riser_bound(rise, length, band, speeds["speed_mps"], speeds["fastest_gap_climb_s"])
+                 if speeds["speed_mps"] and speeds["speed_mps"] > 0 and speeds["fastest_gap_climb_s"] is not None else None)
         variants.append({"terrain": scenarios[i].terrain, "length_m": length, "height_m": rise,
                          "success_rate": summary["success_rate"], "in_height_frac": summary["in_height_frac"],
-                         "in_band_frac": summary["in_band_frac"], **prof})
+                         "in_band_frac": summary["in_band_frac"], **prof, **speeds, "bound": bound})
         print(f"{scenarios[i].terrain}: in the height band {summary['in_height_frac']:.2f} of live steps "
               f"(before the stairs {prof['in_height_before_stairs']}, on them {prof['in_height_on_stairs']})", file=sys.stderr)
     return {"policy": os.path.relpath(args.policy, common.ROOT), "episodes": episodes, "seconds": seconds, "backend": "mujoco", "seed": args.seed,
@@ -111,6 +163,21 @@ def table(doc: dict) -> str:
         lines.append(f"| {r['from']:.1f}-{r['to']:.1f} | " + " | ".join(cells) + " |")
     lines.append("| whole episode (the target row's height share) | " + " | ".join(fmt(v["in_height_frac"]) for v in v0) + " |")
     lines.append("| whole episode, all four bands | " + " | ".join(fmt(v["in_band_frac"]) for v in v0) + " |")
+    if all(v.get("bound") for v in v0):  # results written before session 44 have no bound
+        lines.append("| on the stairs: in the height band | " + " | ".join(fmt(v["in_height_on_stairs"]) for v in v0) + " |")
+        lines.append("| on the stairs: mean forward speed (m/s) | " + " | ".join(f"{v['speed_mps']:.2f}" for v in v0) + " |")
+        lines.append("| the riser's gap: riser - 4 cm (m) | " + " | ".join(f"{v['bound']['gap_m']:.3f}" for v in v0) + " |")
+        lines.append("| the pelvis's fastest rise through the gap, any episode (s) | "
+                     + " | ".join(f"{v['fastest_gap_climb_s']:.3f}" for v in v0) + " |")
+        lines.append("| bound: the most in the band on the stairs for a pelvis never rising through the gap faster | "
+                     + " | ".join(fmt(1 - v["bound"]["least_out_share"]) for v in v0) + " |")
+        lines.append("| what 0.95 on the stairs would allow for the gap, at that forward speed (s) | "
+                     + " | ".join(f"{v['bound']['climb_seconds_allowed']:.3f}" for v in v0) + " |")
+        lines += ["", "The bound (`riser_bound`): while the pelvis rises from 2 cm above its nominal height over one tread "
+                  "to 2 cm below it over the next (the riser less 4 cm, the gap) it is outside the band wherever it is "
+                  "along the stairs, so taking at least t s through each gap while crossing a tread of length L at "
+                  "forward speed v, it spends at least t v / L of its steps on the stairs outside the band, whatever "
+                  "the controller."]
     return "\n".join(lines) + "\n"
 
 
