@@ -1,6 +1,7 @@
 """Cost of the controller: batched episodes of the full pipeline (state, contact, support plane, linear
 policy, trajectory, IK, ankle/torso regulation, PD, rewards) against bare `mjx.step` of the same model,
-batch and number of simulation steps. Prints one JSON line per batch size.
+batch and number of simulation steps. Prints one JSON line per batch size (with --compare-climb-frequency one
+per timing: six per batch size).
 
     python experiments/bench_controller.py 1024 4096 --task slope --seconds 2
     python experiments/bench_controller.py 1024 --task stair --compare-climb-frequency   # with and without
@@ -40,10 +41,10 @@ def _time(fn, *args, repeats=3):
     return compile_s, (time.perf_counter() - t0) / repeats if repeats else float("nan")
 
 
-def _setup(task: str, batch: int, seconds: float, climb_frequency: bool = True):
+def _setup(task: str, batch: int, seconds: float, with_climb_frequency: bool = True):
     """The jitted bare-physics and full-controller batches of `task` and their arguments."""
     ctrl = control_config(task)
-    if not climb_frequency:
+    if not with_climb_frequency:
         ctrl = dataclasses.replace(ctrl, climb_frequency=None)
     env = envlib.Env(task, env=EnvConfig(episode_seconds=seconds), ctrl=ctrl)
     ix = indices()
@@ -96,7 +97,7 @@ def compare_climb_frequency(task: str, batch: int, seconds: float, rounds: int =
     """The task's controller with and without its climbing frequency, each compiled once, then timed
     alternately `rounds` times (with / without / with / ...), one row per timing, bare `mjx.step` beside."""
     env_on, sim_steps, bare, full_on, args = _setup(task, batch, seconds)
-    _, _, _, full_off, _ = _setup(task, batch, seconds, climb_frequency=False)
+    _, _, _, full_off, _ = _setup(task, batch, seconds, with_climb_frequency=False)
     compile_s = {"bare": _time(bare, *args, repeats=0)[0], "with": _time(full_on, *args, repeats=0)[0],
                  "without": _time(full_off, *args, repeats=0)[0]}
     rows = []

@@ -74,10 +74,11 @@ def riser_gap(rise: float, band: float) -> float:
     return max(abs(rise) - 2 * band, 0.0)
 
 
-def climb_timing(pos, live, start: float, dt: float, gap: float, max_seconds: float = 2.0) -> dict:
+def climb_timing(pos, live, start: float, dt: float, gap: float, max_seconds: float = 2.0, down: bool = False) -> dict:
     """From the pelvis's logged world positions (..., T, 3) at control period dt, over live steps with the
     pelvis past the first riser (x >= start): the mean forward speed and the shortest time in which the pelvis
-    rose by `gap` anywhere in any episode (None if it never did within max_seconds)."""
+    rose (down: fell) by `gap` anywhere in any episode (None if it never did within max_seconds). Rising by
+    `gap` anywhere is no slower than rising through a riser's gap, so the bound it gives errs on the safe side."""
     pos, live = np.asarray(pos, float), np.asarray(live, bool)
     if pos.shape[:-1] != live.shape or pos.shape[-1] != 3:
         raise ValueError(f"pos {pos.shape} is not live's shape {live.shape} plus (3,)")
@@ -87,7 +88,7 @@ def climb_timing(pos, live, start: float, dt: float, gap: float, max_seconds: fl
     ok = live & (pos[..., 0] >= start) & np.isfinite(pos).all(-1)
     pair = ok[:, 1:] & ok[:, :-1]
     vx = (np.diff(pos[..., 0], axis=1) / dt)[pair]
-    z = np.where(ok, pos[..., 2], np.nan)
+    z = np.where(ok, -pos[..., 2] if down else pos[..., 2], np.nan)
     fastest = None
     for k in range(1, int(round(max_seconds / dt)) + 1):
         if k >= z.shape[1]:
@@ -135,7 +136,8 @@ def measure(args) -> dict:
     for i, ((length, rise), summary) in enumerate(zip(stairs, res.summaries)):
         prof = tread_profile(res.logs.pos[i][..., 0], res.logs.height[i] - env.nominal_height, res.logs.live[i],
                              start, length, band)
-        speeds = climb_timing(res.logs.pos[i], res.logs.live[i], start, env.ctrl.control_dt, riser_gap(rise, band))
+        speeds = climb_timing(res.logs.pos[i], res.logs.live[i], start, env.ctrl.control_dt, riser_gap(rise, band),
+                              down=rise < 0)
         bound = (riser_bound(rise, length, band, speeds["speed_mps"], speeds["fastest_gap_climb_s"])
                  if speeds["speed_mps"] and speeds["speed_mps"] > 0 and speeds["fastest_gap_climb_s"] is not None else None)
         variants.append({"terrain": scenarios[i].terrain, "length_m": length, "height_m": rise,

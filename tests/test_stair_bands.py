@@ -57,6 +57,9 @@ def test_climb_timing_finds_the_fastest_rise_through_the_gap(experiment_script):
     out = sb.climb_timing(pos, live, start=0.2, dt=dt, gap=0.045)
     assert out["speed_mps"] == pytest.approx(0.2)
     assert out["fastest_gap_climb_s"] == pytest.approx(0.23, abs=0.011)  # 4.5 cm at 0.2 m/s
+    down = pos * np.array([1.0, 1.0, -1.0])  # the same going down a staircase
+    assert sb.climb_timing(down, live, 0.2, dt, 0.045, down=True)["fastest_gap_climb_s"] == out["fastest_gap_climb_s"]
+    assert sb.climb_timing(down, live, 0.2, dt, 0.045)["fastest_gap_climb_s"] is None  # it never rises
     live[0, 200:] = False  # the rise happens after a fall: not counted
     assert sb.climb_timing(pos, live, 0.2, dt, 0.045)["fastest_gap_climb_s"] is None
     with pytest.raises(ValueError, match="shape"):
