@@ -73,24 +73,22 @@ def _setup(task: str, batch: int, seconds: float, with_climb_frequency: bool = T
     return env, sim_steps, jax.jit(bare), jax.jit(full), (mxb, keys)
 
 
+def _row(task: str, env, batch: int, sim_steps: int, t_bare: float, t_full: float, c_bare: float, c_full: float,
+         **extra) -> dict:
+    """One JSON row: the controller's and bare physics' steps per second, their ratio and compile times."""
+    return {"task": task, **extra, "ground": env.ground, "batch": batch, "sim_steps": sim_steps,
+            "bare_steps_per_s": batch * sim_steps / t_bare, "controller_steps_per_s": batch * sim_steps / t_full,
+            "controller_overhead_pct": 100.0 * (t_full / t_bare - 1.0), "bare_compile_s": c_bare,
+            "controller_compile_s": c_full, "device": str(jax.devices()[0])}
+
+
 def bench(task: str, batch: int, seconds: float) -> dict:
     env, sim_steps, bare, full, args = _setup(task, batch, seconds)
     c_bare, t_bare = _time(bare, *args)
     c_full, t_full = _time(full, *args)
     stats = full(*args)
-    return {
-        "task": task,
-        "ground": env.ground,
-        "batch": batch,
-        "sim_steps": sim_steps,
-        "bare_steps_per_s": batch * sim_steps / t_bare,
-        "controller_steps_per_s": batch * sim_steps / t_full,
-        "controller_overhead_pct": 100.0 * (t_full / t_bare - 1.0),
-        "bare_compile_s": c_bare,
-        "controller_compile_s": c_full,
-        "survived": float(np.mean(np.asarray(stats.length) == env.n_control)),
-        "device": str(jax.devices()[0]),
-    }
+    return {**_row(task, env, batch, sim_steps, t_bare, t_full, c_bare, c_full),
+            "survived": float(np.mean(np.asarray(stats.length) == env.n_control))}
 
 
 def compare_climb_frequency(task: str, batch: int, seconds: float, rounds: int = 3) -> list[dict]:
@@ -98,18 +96,15 @@ def compare_climb_frequency(task: str, batch: int, seconds: float, rounds: int =
     alternately `rounds` times (with / without / with / ...), one row per timing, bare `mjx.step` beside."""
     env_on, sim_steps, bare, full_on, args = _setup(task, batch, seconds)
     _, _, _, full_off, _ = _setup(task, batch, seconds, with_climb_frequency=False)
-    compile_s = {"bare": _time(bare, *args, repeats=0)[0], "with": _time(full_on, *args, repeats=0)[0],
-                 "without": _time(full_off, *args, repeats=0)[0]}
+    c_bare = _time(bare, *args, repeats=0)[0]
+    variants = [(env_on.ctrl.climb_frequency, full_on, _time(full_on, *args, repeats=0)[0]),
+                (None, full_off, _time(full_off, *args, repeats=0)[0])]
     rows = []
     for r in range(rounds):
         t_bare = _time(bare, *args)[1]
-        for label, fn in (("with", full_on), ("without", full_off)):
-            t = _time(fn, *args)[1]
-            rows.append({"task": task, "round": r, "climb_frequency": env_on.ctrl.climb_frequency if label == "with" else None,
-                         "ground": env_on.ground, "batch": batch, "sim_steps": sim_steps,
-                         "bare_steps_per_s": batch * sim_steps / t_bare, "controller_steps_per_s": batch * sim_steps / t,
-                         "controller_overhead_pct": 100.0 * (t / t_bare - 1.0), "compile_s": compile_s[label],
-                         "device": str(jax.devices()[0])})
+        for freq, fn, c_full in variants:
+            rows.append(_row(task, env_on, batch, sim_steps, t_bare, _time(fn, *args)[1], c_bare, c_full,
+                             round=r, climb_frequency=freq))
     return rows
 
 

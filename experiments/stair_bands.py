@@ -93,8 +93,8 @@ def climb_timing(pos, live, start: float, dt: float, gap: float, max_seconds: fl
     for k in range(1, int(round(max_seconds / dt)) + 1):
         if k >= z.shape[1]:
             break
-        with np.errstate(invalid="ignore"):
-            rose = np.nanmax(z[:, k:] - z[:, :-k]) if np.isfinite(z[:, k:] - z[:, :-k]).any() else -np.inf
+        rises = z[:, k:] - z[:, :-k]
+        rose = np.nanmax(rises) if np.isfinite(rises).any() else -np.inf
         if rose >= gap:
             fastest = k * dt
             break
