@@ -42,17 +42,20 @@ def _seeds(s: str) -> list[int]:
 
 
 def measure(policy_file: str, kind: str, value: float, seeds: list[int], episodes: int, seconds: float,
-            workers: int, log=print) -> dict:
+            workers: int, log=print, dynamics: str = "") -> dict:
     """Per seed the episodes that meet the kind's success rule at `value`; the pooled rate and its
-    standard error sqrt(p (1 - p) / n)."""
+    standard error sqrt(p (1 - p) / n). dynamics: a dynamics spec (randomize.parse_spec) the scenario runs
+    under ("": the model's; the entry then has no `dynamics` field, as before the option existed)."""
+    import dataclasses
+
     from mjx_digit import evaluation
 
     task = evaluation.load_policy(policy_file).task
     v0 = evaluation.default_speed(task)
+    sc = dataclasses.replace(limits.scenario(kind, value), dynamics=dynamics)
     per_seed, wall = [], 0.0
     for seed in seeds:
-        res = evaluation.run(policy_file, [limits.scenario(kind, value)], episodes, seconds, backend="mujoco",
-                             seed=seed, workers=workers)
+        res = evaluation.run(policy_file, [sc], episodes, seconds, backend="mujoco", seed=seed, workers=workers)
         ep = {m: v[0] for m, v in res.episodes.items()}
         ok, metric, vals = limits.episode_success(kind, value, ep, v0, seconds)
         per_seed.append({"seed": seed, "ok": int(ok.sum()), "episodes": episodes, metric + "_mean": float(vals.mean())})
@@ -64,7 +67,7 @@ def measure(policy_file: str, kind: str, value: float, seeds: list[int], episode
     return {"kind": kind, "value": value, "unit": limits.KINDS[kind].unit, "success": limits.KINDS[kind].success,
             "seconds": seconds, "per_seed": per_seed, "ok": k, "episodes": n, "rate": p,
             "stderr": math.sqrt(p * (1 - p) / n), "threshold": limits.THRESHOLD, "meets": p >= limits.THRESHOLD,
-            "wall_s": wall}
+            "wall_s": wall} | ({"dynamics": dynamics} if dynamics else {})
 
 
 def main(argv=None) -> int:
@@ -75,6 +78,9 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=_seeds, default=[0, 1, 2, 3], help="comma list (default 0,1,2,3)")
     p.add_argument("--episodes", type=cli_args.positive_int, default=None, help="per seed (default 16, quick 2)")
     p.add_argument("--seconds", type=cli_args.positive, default=None, help="episode length (default 20, quick 2)")
+    p.add_argument("--dynamics", type=cli_args.dynamics_spec, default="",
+                   help="KEY=VALUE,... a dynamics shift (evaluate --dynamics), e.g. timestep_ms=0.5,contact_s=0.005; "
+                        "its entry is kept apart from the nominal one (the targets table reads only those)")
     args = p.parse_args(argv)
     if args.seed != 0:
         common.fail("--seed: this experiment draws from every seed of --seeds (e.g. --seeds 5,6,7)")
@@ -100,16 +106,18 @@ def main(argv=None) -> int:
 
     sha256 = common.file_sha256(policy_file)  # of the file the episodes play
     try:
-        entry = measure(policy_file, args.kind, args.value, args.seeds, episodes, seconds, args.workers)
+        entry = measure(policy_file, args.kind, args.value, args.seeds, episodes, seconds, args.workers,
+                        dynamics=args.dynamics)
     except (evaluation.EvaluationError, export.PolicyFileError) as error:
         common.fail(str(error))
     entry["policy"] = args.policy
     entry["sha256"] = sha256
     entry["command"] = "python experiments/at_target.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    key = (entry["policy"], entry["kind"], entry["value"])
-    doc["entries"] = [e for e in doc["entries"] if (e["policy"], e["kind"], e["value"]) != key] + [entry]
+    key = (entry["policy"], entry["kind"], entry["value"], args.dynamics)
+    doc["entries"] = [e for e in doc["entries"] if (e["policy"], e["kind"], e["value"], e.get("dynamics", "")) != key] + [entry]
     common.write_json(path, doc)
-    print(f"{args.policy} {args.kind} = {args.value:g}: {entry['ok']} of {entry['episodes']} "
+    print(f"{args.policy} {args.kind} = {args.value:g}{' under ' + args.dynamics if args.dynamics else ''}: "
+          f"{entry['ok']} of {entry['episodes']} "
           f"({entry['rate']:.3f} +- {entry['stderr']:.3f}; the bar {limits.THRESHOLD:g}: "
           f"{'met' if entry['meets'] else 'not met'})")
     print(f"wrote {path}")

@@ -1,6 +1,7 @@
 """Issue 15's last target row: the policies under dynamics they were not trained on (mass +-15 %, foot
 friction 0.5-1.2, +5 ms command delay), each policy on its own terrains, against the nominal dynamics; and
-under the robot's motor limits and contact stiffness, which the model idealises (actuator.py).
+under the robot's motor limits and contact stiffness, which the model idealises (actuator.py), the stiffer
+contact and the robot-like mix at the 0.5 ms step (Digit's motor loop) that such a contact needs, natively only.
 
     python experiments/robustness.py                    # native MuJoCo, 16 episodes of 20 s per cell
     python experiments/robustness.py --quick            # 4 episodes of 5 s: a CPU look
@@ -33,11 +34,16 @@ SHIFTS = {  # label: evaluate --dynamics spec (randomize.parse_spec)
     "friction 1.2": "friction=1.2",
     "delay +5 ms": "delay_ms=5",
     "all worst": "mass=1.15,friction=0.5,delay_ms=5",
-    # the robot where the model idealises it (issue 15; actuator.py): Digit's motor limits, its stiffer contact
+    # the robot where the model idealises it (issue 15; actuator.py): Digit's motor limits, its stiffer contact.
+    # A contact time constant below two simulation steps is simulated as two (MuJoCo's refsafe: 0.008 s at the
+    # model's 4 ms), so the public model's 0.005 s runs natively at its 0.5 ms step, which is also Digit's
+    # 2 kHz motor loop: the torque PD of deploy.Controller at every step (the first row alone, the second with it)
     "Digit motors": "torque_speed=1,toe_coupling=1",
-    "contact 0.005 s": "contact_s=0.005",
-    "robot-like": "torque_speed=1,toe_coupling=1,contact_s=0.005,delay_ms=3",
+    "0.5 ms step": "timestep_ms=0.5",
+    "contact 0.005 s, 0.5 ms": "timestep_ms=0.5,contact_s=0.005",
+    "robot-like": "torque_speed=1,toe_coupling=1,timestep_ms=0.5,contact_s=0.005,delay_ms=3",
 }
+NATIVE_ONLY = tuple(label for label, spec in SHIFTS.items() if "timestep_ms" in spec)  # MJX has the model's step only
 TERRAINS = {"slope": ("slope:13", "slope:-13", "varying:10,-10,5,-5"), "stair": ("stairs:0.4,0.085", "stairs:0.4,-0.085"),
             "command": ("flat",)}
 
@@ -73,16 +79,17 @@ def main(argv=None) -> int:
     rows, sha256 = [], common.policy_sha256s(tasks)
     for task in tasks:
         for ter in TERRAINS[task]:
-            scenarios = [evaluation.Scenario(terrain=ter, dynamics=spec) for spec in SHIFTS.values()]
             for backend in common.backends(args):
+                labels = [lab for lab in SHIFTS if backend == "mujoco" or lab not in NATIVE_ONLY]
+                scenarios = [evaluation.Scenario(terrain=ter, dynamics=SHIFTS[lab]) for lab in labels]
                 res = evaluation.run(common.POLICY[task], scenarios, episodes, seconds, backend=backend, seed=args.seed,
                                      workers=args.workers)
                 v = evaluation.default_speed(task)
                 walked = (res.episodes["success"] > 0.5) & (res.episodes["distance_m"] >= MIN_PROGRESS_FRAC * v * seconds)
-                for i, (label, summary) in enumerate(zip(SHIFTS, res.summaries)):
+                for i, (label, summary) in enumerate(zip(labels, res.summaries)):
                     rows.append(common.summary_row(summary, policy=task, terrain=ter, dynamics=label, spec=SHIFTS[label],
                                                    backend=backend, ground=res.ground, walked_rate=float(walked[i].mean())))
-                print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(SHIFTS, walked)),
+                print(f"{task} {ter} [{backend}] " + ", ".join(f"{label}: {w.mean():.2f}" for label, w in zip(labels, walked)),
                       flush=True)
     if args.merge_into:
         rows, command, sha256 = _merged(pathlib.Path(args.merge_into), rows, tasks, episodes, seconds, command.strip(),
@@ -110,7 +117,8 @@ def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) 
     file is missing or malformed, holds another protocol, or lacks a row of some task's terrains and shifts."""
     run = _read_run(folder, "--merge-from", episodes, seconds)
     have = {(r["policy"], r["terrain"], r["dynamics"]) for r in run["rows"]}
-    missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have]
+    missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have
+               and any(r["backend"] == "mujoco" for r in run["rows"] if (r["policy"], r["terrain"]) == (t, ter))]
     if missing:
         common.fail(f"--merge-from: {folder / 'results.json'} lacks {len(missing)} row(s) of --policies, e.g. {missing[0]}")
     return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks],
@@ -151,8 +159,8 @@ def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command
     groups = sorted({(r["policy"], r["terrain"], r["backend"]) for r in rows}, key=str)
     width = 0.8 / max(1, len(groups))
     for g, key in enumerate(groups):
-        vals = [next(r["walked_rate"] for r in rows if (r["policy"], r["terrain"], r["backend"]) == key and r["dynamics"] == lab)
-                for lab in labels]
+        vals = [next((r["walked_rate"] for r in rows if (r["policy"], r["terrain"], r["backend"]) == key and r["dynamics"] == lab),
+                     0.0) for lab in labels]  # MJX has no row of a NATIVE_ONLY shift
         ax.bar(np.arange(len(labels)) + g * width, vals, width, label=f"{key[0]} {key[1]} ({key[2]})")
     ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=20)
     ax.set_ylabel(f"walked ({episodes} x {seconds:g} s)")
@@ -178,7 +186,9 @@ def report(results_root: pathlib.Path) -> str:
         lines += ["*Quick variant (the full run's folder is missing): few short episodes, indicative only.*", ""]
     lines += [f"Share of {res['episodes']} episodes of {res['seconds']:g} s that walked (no fall and at least a quarter "
               f"of v_x^d T along the heading) under each shift of the simulated robot's dynamics (`evaluate "
-              f"--dynamics`; a 5 ms delay is simulated as two 4 ms steps).", "",
+              f"--dynamics`; a 5 ms delay is simulated as two 4 ms steps). The 0.5 ms shifts run natively only (-: "
+              f"no MJX row): MuJoCo simulates a contact time constant below two steps as two, so the public Digit "
+              f"model's 0.005 s needs its finer step.", "",
               "| policy | terrain | backend | " + " | ".join(labels) + " |", "|---|---|---|" + "---|" * len(labels)]
     keys = []
     for r in res["rows"]:
@@ -188,8 +198,8 @@ def report(results_root: pathlib.Path) -> str:
     held = []
     for k in keys:
         cells = {r["dynamics"]: r["walked_rate"] for r in res["rows"] if (r["policy"], r["terrain"], r["backend"]) == k}
-        lines.append(f"| {k[0]} | {k[1]} | {k[2]} | " + " | ".join(f"{cells.get(lab, float('nan')):.2f}" for lab in labels) + " |")
-        if all(cells.get(lab, 0.0) >= 0.8 for lab in labels):
+        lines.append(f"| {k[0]} | {k[1]} | {k[2]} | " + " | ".join(f"{cells[lab]:.2f}" if lab in cells else "-" for lab in labels) + " |")
+        if all(cells.get(lab, 0.0) >= 0.8 for lab in labels if lab in cells):
             held.append(f"{k[0]} on {k[1]}")
     lines += ["", f"![robustness]({folder}/robustness.png)", "",
               ("Every shift at >= 80 %: " + ", ".join(held) + "; the others lose that under at least one shift."

@@ -118,11 +118,12 @@ def _fmt_limit(value, status, unit: str) -> str:
 
 
 def _at_target(doc: dict | None, policy: str, kind: str, value: float | None) -> dict | None:
-    """at_target.py's entry for the committed `policy` at exactly `value` of `kind`, or None."""
+    """at_target.py's entry for the committed `policy` at exactly `value` of `kind` under the model's
+    dynamics (not an entry measured under `--dynamics`), or None."""
     if doc is None or value is None:
         return None
     for e in doc.get("entries", []):
-        if e["policy"] == policy and e["kind"] == kind and abs(e["value"] - value) < 1e-9:
+        if e["policy"] == policy and e["kind"] == kind and abs(e["value"] - value) < 1e-9 and not e.get("dynamics"):
             return e
     return None
 

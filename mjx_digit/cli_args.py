@@ -53,3 +53,14 @@ def positive_int(s: str) -> int:
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {s}")
     return v
+
+
+def dynamics_spec(s: str) -> str:
+    """A dynamics shift KEY=VALUE,... (randomize.parse_spec), returned as given."""
+    from mjx_digit import randomize
+
+    try:
+        randomize.parse_spec(s)
+    except randomize.DynamicsSpecError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return s

@@ -22,6 +22,10 @@ MOTOR_TORQUE_LIMIT = (126.7, 79.2, 216.9, 231.3, 80.0, 25.0)
 # Digit's leg motors at the joint (../shared/digit_facts.md, section 4: no-load motor speed / gear): rad/s at
 # which a motor's torque falls to zero; full torque up to half of it (actuator.py). Toe pitch and roll: the
 # toe motors' 11.5 rad/s (their linkage is near 1:1 about the stand pose).
+# s, the model's simulation timestep (digit.xml's <option>; training, MJX and native evaluation run at it).
+# Native evaluation may run finer (`--dynamics timestep_ms=...`, randomize.SPEC_KEYS): the robot's motor loop
+# runs at 1-2 kHz, and MuJoCo simulates a contact time constant no shorter than two timesteps.
+SIM_TIMESTEP = 0.004
 MOTOR_NO_LOAD_SPEED = (4.58, 7.33, 8.51, 8.51, 11.52, 11.52)
 
 
@@ -471,8 +475,11 @@ class RandomizationConfig:
     push_seconds: float = 0.1
     push_window: tuple = (1.0, 6.5)  # s, when in the episode it starts, U(lo, hi)
     # The robot's actuators and contact where the model idealises them (issue 15): the foot-ground contact's
-    # solref time constant U(lo, hi) (the model 0.008, a public Digit model 0.005; MuJoCo takes a value below
-    # two timesteps, 0.008 s, as 0.008), and Digit's motor limits
+    # solref time constant U(lo, hi) (the model 0.008, a public Digit model 0.005), and Digit's motor limits.
+    # MuJoCo (native and MJX alike: "refsafe") simulates a time constant below two timesteps as two
+    # timesteps, so at the 4 ms SIM_TIMESTEP every draw below 0.008 is simulated as 0.008: a fifth of the draws
+    # of (0.005, 0.02) sit at 0.008, the rest spread over 0.008-0.02. The range is kept as it is so that a
+    # seed still draws what it drew for the committed policies (BENCHMARKS.md "Stiffer than two timesteps")
     # (actuator.py: torque-speed envelope, toe pitch/roll diamond) on in every randomised rollout
     contact_timeconst: tuple = (0.005, 0.02)
     torque_speed: bool = True

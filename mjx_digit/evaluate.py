@@ -61,7 +61,7 @@ def add_episode_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ground", choices=GROUNDS, default=None,
                    help="what the terrain is made of (default: the ground the policy was trained on where it "
                         "carries the terrain, else the heightfield; flat ground: the plane)")
-    p.add_argument("--dynamics", default="", type=_dynamics, metavar="KEY=VALUE,...",
+    p.add_argument("--dynamics", default="", type=cli_args.dynamics_spec, metavar="KEY=VALUE,...",
                    help="a fixed shift of the dynamics, keys " + ", ".join(randomize.SPEC_KEYS)
                         + " (e.g. mass=1.15,friction=0.5,delay_ms=5); default: the model's")
     p.add_argument("--push", action="append", default=[], type=_push, metavar="N,SECONDS,DIRECTION_DEG[,AT_S]",
@@ -86,14 +86,6 @@ def _push(s: str) -> str:
     try:
         disturbance.parse_push(s)
     except disturbance.PushSpecError as error:
-        raise argparse.ArgumentTypeError(str(error)) from None
-    return s
-
-
-def _dynamics(s: str) -> str:
-    try:
-        randomize.parse_spec(s)
-    except randomize.DynamicsSpecError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
     return s
 

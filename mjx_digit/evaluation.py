@@ -224,19 +224,25 @@ def _member_dynamics(scenarios, episodes: int, m, timestep: float):
     return randomize.Dynamics(*(np.repeat(np.stack(x), episodes, axis=0) for x in zip(*one)))
 
 
+def _spec_timestep(sc) -> float | None:
+    """The simulation step (s) a scenario's dynamics spec asks for (timestep_ms, native only), None: the model's."""
+    v = randomize.parse_spec(sc.dynamics)
+    return randomize.spec_timestep(v) if "timestep_ms" in v else None
+
+
 def _pick(dyn, i: int):
     return None if dyn is None else randomize.Dynamics(*(np.asarray(x)[i] for x in dyn))
 
 
 def _native_job(job):
     """One native episode (top level so that a process pool can run it)."""
-    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, goal, pushes, log, dyn, limits = job
+    name, seconds, gnd, noise, fall_height, eval_cfg, qpos0, family, params, command, rate, goal, pushes, log, dyn, limits, dt = job
     pol = load_policy(name)
     env = eval_env(pol, seconds, gnd, noise, fall_height, eval_cfg)
     ter = terrain.Terrain(np.int32(family), np.asarray(params, np.float32))
     m = _with_terrain(_native_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
     if dyn is not None:
-        m = randomize.apply_native(m, dyn)
+        m = randomize.apply_native(m, dyn, dt)
     acc, logs = rollout.native_episode(m, env, pol.walker, qpos0, ter, command, rate, pushes, log=log, dyn=dyn,
                                        command_goal=goal, robot_limits=limits)
     if logs is not None:
@@ -272,7 +278,7 @@ def native_setup(policy_name: str, sc: Scenario, seconds: float, seed: int = 0, 
     m = _with_terrain(load_mj_model(gnd, env.terrain_cfg), gnd, ter, env.terrain_cfg)
     dyn = _pick(_member_dynamics([sc], 1, m, env.timestep), 0)
     if dyn is not None:
-        m = randomize.apply_native(m, dyn)
+        m = randomize.apply_native(m, dyn, _spec_timestep(sc))
     return NativeEpisode(m, env, pol.walker, _start_qpos(env, keys[e:e + 1])[0], ter, command[e], rate[e], pushes[e], dyn,
                          goal[e])
 
@@ -309,6 +315,9 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
 
     if backend not in BACKENDS:
         raise EvaluationError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+    if backend != "mujoco" and any("timestep_ms" in randomize.parse_spec(sc.dynamics) for sc in scenarios):
+        raise EvaluationError("timestep_ms: a finer simulation step runs natively only (backend mujoco); MJX's compiled "
+                              "episode has the model's timestep")
     if robot_limits and backend != "mujoco":
         raise EvaluationError("robot_limits: the robot controller's command clipping and rate limit run natively only "
                               "(backend mujoco); the MJX controller has neither")
@@ -335,8 +344,9 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
         accs, logs = _run_mjx(env, pol, keys, ters, command, rate, goal, pushes, log, max_batch, min_batch, dyn)
     else:
         qpos0 = _start_qpos(env, keys)
+        steps = [_spec_timestep(sc) for sc in scenarios for _ in range(episodes)]
         jobs = [(policy_name, seconds, gnd, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
-                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i), robot_limits) for i in range(n)]
+                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i), robot_limits, steps[i]) for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:
                 out = pool.map(_native_job, jobs, chunksize=1)

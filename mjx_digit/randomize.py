@@ -16,12 +16,13 @@ constraint solver's `*_invweight0` scaling) keep their nominal values.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from mjx_digit.config import RandomizationConfig
+from mjx_digit.config import SIM_TIMESTEP, ControlConfig, RandomizationConfig
 
 
 class Dynamics(NamedTuple):
@@ -111,11 +112,15 @@ SPEC_KEYS = {  # name: (what, lowest, highest)
     "friction": ("the foot-ground sliding friction coefficient (the model: 1.0)", 0.05, 3.0),
     "strength": ("every leg motor's torque and limit times this", 0.2, 2.0),
     "damping": ("every joint's damping times this", 0.0, 10.0),
-    "delay_ms": ("the joint command reaches the motors this much later (rounded up to whole 4 ms steps)", 0.0, 8.0),
+    "delay_ms": ("the joint command reaches the motors this much later (rounded up to whole simulation steps: 4 ms, or timestep_ms)", 0.0, 8.0),
     "obs_noise": ("Gaussian noise on each observation, std as a fraction of its spread while walking", 0.0, 2.0),
-    "contact_s": ("time constant of the foot-ground contact, s (the model: 0.008; a public Digit model: 0.005)", 0.002, 0.1),
+    # no shorter than two simulation steps (MuJoCo's refsafe would simulate it as two): below 0.008 s with timestep_ms
+    "contact_s": ("time constant of the foot-ground contact, s (the model: 0.008; a public Digit model: 0.005)", 0.001, 0.1),
     "torque_speed": ("1: the motors' torque-speed envelope (actuator.py); 0: ideal torque sources", 0.0, 1.0),
     "toe_coupling": ("1: the toe motors' diamond of pitch/roll torques (actuator.py); 0: independent limits", 0.0, 1.0),
+    # native MuJoCo only (evaluation refuses it for MJX, whose compiled episode has the model's timestep)
+    "timestep_ms": ("the simulation and motor-loop period, ms, native MuJoCo only (the model: 4; a public Digit model "
+                    "and Digit's motor loop: 0.5); it divides ControlConfig.pose_lag (4 ms)", 0.25, 4.0),
 }
 
 
@@ -145,18 +150,34 @@ def parse_spec(spec: str) -> dict:
         if not lo <= v <= hi:  # False for NaN
             raise DynamicsSpecError(f"dynamics spec {spec!r}: {key}={v} is outside [{lo}, {hi}] ({what})")
         out[key] = v
+    dt = spec_timestep(out)
+    lag = ControlConfig().pose_lag / dt
+    if "timestep_ms" in out and abs(lag - round(lag)) > 1e-6:
+        raise DynamicsSpecError(f"dynamics spec {spec!r}: timestep_ms={out['timestep_ms']} does not divide the controller's "
+                                f"{1000 * ControlConfig().pose_lag:g} ms pose lag (and 8 ms control step): try 4, 2, 1, 0.5 or 0.25")
+    if "contact_s" in out and out["contact_s"] < 2.0 * dt - 1e-12:
+        fine = next(ms for ms in (4.0, 2.0, 1.0, 0.5, 0.25) if 2.0 * ms / 1000.0 <= out["contact_s"] + 1e-12)
+        raise DynamicsSpecError(f"dynamics spec {spec!r}: contact_s={out['contact_s']} is shorter than two simulation steps "
+                                f"({2 * dt:g} s at {1000 * dt:g} ms), which MuJoCo simulates as {2 * dt:g} s (refsafe); "
+                                f"add timestep_ms={fine:g} or finer (native only)")
     return out
+
+
+def spec_timestep(values: dict) -> float:
+    """The simulation timestep (s) of parsed spec values: their timestep_ms, else the model's SIM_TIMESTEP."""
+    return values.get("timestep_ms", 1000.0 * SIM_TIMESTEP) / 1000.0
 
 
 def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: float, obs_scale, timeconst: float = 0.008) -> Dynamics:
     """The Dynamics (NumPy) of a spec; keys not given keep the model's value (friction, timeconst: its foot
-    pairs' friction and solref time constant)."""
-    import math
+    pairs' friction and solref time constant; timestep: its simulation step, s, unless the spec sets
+    timestep_ms, which apply_native's `timestep` then sets and the delay is counted in)."""
 
     import numpy as np
 
     v = parse_spec(spec)
-    steps = int(math.ceil(v.get("delay_ms", 0.0) / (1000.0 * timestep) - 1e-9))
+    dt = v["timestep_ms"] / 1000.0 if "timestep_ms" in v else timestep
+    steps = int(math.ceil(v.get("delay_ms", 0.0) / (1000.0 * dt) - 1e-9))
     return Dynamics(np.full(n_body, v.get("mass", 1.0), np.float32), np.zeros((n_body, 3), np.float32),
                     np.float32(v.get("friction", friction)), np.full((2, 6), v.get("strength", 1.0), np.float32),
                     np.full(n_dof, v.get("damping", 1.0), np.float32), np.int32(steps),
@@ -165,13 +186,16 @@ def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: flo
                     np.float32(v.get("toe_coupling", 0.0) >= 0.5))
 
 
-def apply_native(m, dyn: Dynamics):
-    """A copy of native MjModel `m` with the model part of `dyn` (what `apply` does to an mjx.Model)."""
+def apply_native(m, dyn: Dynamics, timestep: float | None = None):
+    """A copy of native MjModel `m` with the model part of `dyn` (what `apply` does to an mjx.Model), and
+    `timestep` (s; None: m's) as its simulation step (a spec's timestep_ms: from_spec counted its delay in it)."""
     import copy
 
     import numpy as np
 
     out = copy.copy(m)
+    if timestep is not None:
+        out.opt.timestep = timestep
     scale = np.asarray(dyn.mass_scale, np.float64)
     out.body_mass[:] = m.body_mass * scale
     out.body_inertia[:] = m.body_inertia * scale[:, None]

@@ -134,7 +134,10 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     cfg = env.ctrl
     n_sub = n_substeps(m.opt.timestep, cfg)
     dt = float(m.opt.timestep)
-    pose_lag_steps(dt, cfg)
+    # the robot's controller keeps the pose of ControlConfig.pose_lag / dt torques() calls ago (deploy.py), so
+    # any timestep dividing the lag runs here (MJX's episode implements one step: pose_lag_steps)
+    if abs(cfg.pose_lag / dt - round(cfg.pose_lag / dt)) > 1e-6 or round(cfg.pose_lag / dt) < 1:
+        raise ValueError(f"pose_lag {cfg.pose_lag} s is not a whole number of simulation steps ({dt} s)")
     deploy_cfg = dataclasses.replace(DeployConfig(), motor_dt=dt)
     if env.controller == "joint":  # the baseline's joint-space MLP (walker.M: its layers)
         from mjx_digit import joint_space

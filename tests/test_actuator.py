@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from mjx_digit import actuator, evaluation, model, randomize
-from mjx_digit.config import MOTOR_NO_LOAD_SPEED, MOTOR_TORQUE_LIMIT, RandomizationConfig
+from mjx_digit.config import MOTOR_NO_LOAD_SPEED, MOTOR_TORQUE_LIMIT, SIM_TIMESTEP, RandomizationConfig
 
 LIMIT = np.tile(MOTOR_TORQUE_LIMIT, (2, 1)).astype(np.float32)
 W0 = np.tile(MOTOR_NO_LOAD_SPEED, (2, 1)).astype(np.float32)
@@ -45,14 +45,15 @@ def test_flags_off_change_nothing_exactly():
 
 def test_contact_and_motor_keys_of_a_dynamics_shift():
     m = model.load_mj_model("flat")
-    d = randomize.from_spec("contact_s=0.005,torque_speed=1", m.nbody, m.nv, 1.0, 0.004, np.ones(12), 0.02)
-    assert float(d.contact_timeconst) == pytest.approx(0.005) and d.torque_speed == 1.0 and d.toe_coupling == 0.0
+    d = randomize.from_spec("contact_s=0.012,torque_speed=1", m.nbody, m.nv, 1.0, 0.004, np.ones(12), 0.02)
+    assert float(d.contact_timeconst) == pytest.approx(0.012) and d.torque_speed == 1.0 and d.toe_coupling == 0.0
     nominal = randomize.from_spec("", m.nbody, m.nv, 1.0, 0.004, np.ones(12), float(m.pair_solref[0, 0]))
     assert float(nominal.contact_timeconst) == pytest.approx(float(m.pair_solref[0, 0])) and nominal.torque_speed == 0.0
     native = randomize.apply_native(m, d)
-    np.testing.assert_allclose(native.pair_solref[:, 0], 0.005)
+    np.testing.assert_allclose(native.pair_solref[:, 0], 0.012)
+    assert native.opt.timestep == m.opt.timestep
     mr = randomize.apply(model.put_mjx(m), randomize.Dynamics(*(jnp.asarray(x) for x in d)))
-    np.testing.assert_allclose(np.asarray(mr.pair_solref[:, 0]), 0.005, rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(mr.pair_solref[:, 0]), 0.012, rtol=1e-6)
     with pytest.raises(randomize.DynamicsSpecError, match="outside"):
         randomize.parse_spec("contact_s=1")
     drawn = randomize.sample(__import__("jax").random.PRNGKey(0), 32, RandomizationConfig(), m.nbody, m.nv, np.ones(12))
@@ -61,10 +62,49 @@ def test_contact_and_motor_keys_of_a_dynamics_shift():
     assert (np.asarray(drawn.torque_speed) == 1.0).all()
 
 
+def test_a_contact_stiffer_than_two_steps_needs_the_finer_step_it_is_simulated_at():
+    """MuJoCo simulates a solref time constant below two timesteps as two (refsafe): at the model's 4 ms, 0.005 s
+    runs as 0.008 s, the model's own. The spec refuses it there and names the step that simulates it."""
+    m = model.load_mj_model("flat")
+    assert m.opt.timestep == SIM_TIMESTEP and float(m.pair_solref[0, 0]) == pytest.approx(2 * SIM_TIMESTEP)
+    with pytest.raises(randomize.DynamicsSpecError, match="timestep_ms=2 or finer"):
+        randomize.parse_spec("contact_s=0.005")
+    for bad, message in (("timestep_ms=0.3", "does not divide"), ("timestep_ms=0.1", "outside"),
+                         ("timestep_ms=1,contact_s=0.0015", "timestep_ms=0.5 or finer")):
+        with pytest.raises(randomize.DynamicsSpecError, match=message):
+            randomize.parse_spec(bad)
+    d = randomize.from_spec("timestep_ms=0.5,contact_s=0.005,delay_ms=3", m.nbody, m.nv, 1.0, 0.004, np.ones(12), 0.008)
+    assert int(d.delay_steps) == 6  # 3 ms in 0.5 ms steps (4 ms steps: 1)
+    native = randomize.apply_native(m, d, 0.0005)
+    assert native.opt.timestep == 0.0005 and m.opt.timestep == SIM_TIMESTEP  # a copy
+    np.testing.assert_allclose(native.pair_solref[:, 0], 0.005)
+    with pytest.raises(evaluation.EvaluationError, match="natively only"):
+        evaluation.run("experiments/policies/command.npz", [evaluation.Scenario(dynamics="timestep_ms=0.5")], 1, 0.1)
+
+
+def test_the_robots_motor_rate_and_contact_walk_natively_as_the_model_does():
+    """pi_command on flat ground, 3 s, natively at the 0.5 ms step (Digit's 2 kHz motor loop: the controller's
+    torque PD at every step, its pose 8 calls old) with the public model's 0.005 s contact: it really runs at
+    that step (the episode differs from the 4 ms one) and walks as far within 5 %."""
+    import mujoco
+
+    ep = evaluation.native_setup("experiments/policies/command.npz",
+                                 evaluation.Scenario(dynamics="timestep_ms=0.5,contact_s=0.005"), 3.0)
+    assert ep.m.opt.timestep == 0.0005 and float(ep.m.pair_solref[0, 0]) == pytest.approx(0.005)
+    assert isinstance(ep.m, mujoco.MjModel)
+    got = {spec: evaluation.run("experiments/policies/command.npz", [evaluation.Scenario(dynamics=spec)], 1, 3.0,
+                                backend="mujoco") for spec in ("", "timestep_ms=0.5,contact_s=0.005")}
+    for r in got.values():
+        assert (r.episodes["success"] == 1).all() and (r.episodes["distance_m"] > 0.5).all()
+    fine, coarse = got["timestep_ms=0.5,contact_s=0.005"].episodes["distance_m"], got[""].episodes["distance_m"]
+    assert not np.array_equal(fine, coarse)
+    np.testing.assert_allclose(fine, coarse, rtol=0.05)
+
+
 def test_robot_motor_limits_act_alike_in_mjx_and_native():
-    """pi_command on flat ground, 2 s, under Digit's torque-speed envelope, toe diamond and stiff contact:
-    both simulators walk and agree on the distance."""
-    spec = evaluation.Scenario(dynamics="torque_speed=1,toe_coupling=1,contact_s=0.005")
+    """pi_command on flat ground, 2 s, under Digit's torque-speed envelope and toe diamond: both simulators
+    walk and agree on the distance."""
+    spec = evaluation.Scenario(dynamics="torque_speed=1,toe_coupling=1")
     got = {b: evaluation.run("experiments/policies/command.npz", [spec], 2, 2.0, backend=b) for b in ("mjx", "mujoco")}
     for b, r in got.items():
         assert (r.episodes["success"] == 1).all(), b
