@@ -6,6 +6,7 @@ trainer's advantage (BENCHMARKS.md, issue 14) is a measured ratio. Prints one JS
 
     python experiments/bench_native.py 16                      # 16 processes (the GPU host's cores)
     python experiments/bench_native.py 2 --episodes 2 --seconds 2   # a quick look on a 2-core machine
+    python experiments/bench_native.py 1 --task stair --dynamics timestep_ms=0.5   # at Digit's motor-loop step
 
 The clock runs from a barrier every process passes after its set-up (imports, model, first episode's
 compilation-free warm-up of 0.1 s) to the last process's end; set-up time is reported beside it.
@@ -33,11 +34,11 @@ TERRAINS = {"slope": "train:slope", "stair": "train:stair", "command": "flat"}
 
 
 def _worker(args):
-    rank, policy_path, task, episodes, seconds, barrier = args
+    rank, policy_path, task, episodes, seconds, dynamics, barrier = args
     t_setup = time.perf_counter()
     from mjx_digit import evaluation, rollout
 
-    scenario = evaluation.Scenario(terrain=TERRAINS[task])
+    scenario = evaluation.Scenario(terrain=TERRAINS[task], dynamics=dynamics)
     setups = [evaluation.native_setup(policy_path, scenario, seconds, e=rank * episodes + j) for j in range(episodes)]
     warm = evaluation.native_setup(policy_path, scenario, 0.1)
     rollout.native_episode(warm.m, warm.env, warm.walker, warm.qpos0, warm.terrain, warm.command)
@@ -59,6 +60,8 @@ def main(argv=None) -> int:
     p.add_argument("--task", default="slope", choices=sorted(TERRAINS))
     p.add_argument("--episodes", type=cli_args.positive_int, default=4, help="episodes per process")
     p.add_argument("--seconds", type=cli_args.positive, default=7.5, help="simulated seconds per episode (training: 7.5)")
+    p.add_argument("--dynamics", type=cli_args.dynamics_spec, default="",
+                   help="a dynamics shift the episodes run under (evaluate --dynamics), e.g. timestep_ms=0.5")
     args = p.parse_args(argv)
     policy_path = str(ROOT / "experiments" / "policies" / f"{args.task}.npz")
     ctx = multiprocessing.get_context("spawn")
@@ -66,7 +69,7 @@ def main(argv=None) -> int:
         barrier = manager.Barrier(args.processes)
         with ctx.Pool(args.processes) as pool:
             t0 = time.time()
-            out = pool.map(_worker, [(r, policy_path, args.task, args.episodes, args.seconds, barrier)
+            out = pool.map(_worker, [(r, policy_path, args.task, args.episodes, args.seconds, args.dynamics, barrier)
                                      for r in range(args.processes)], chunksize=1)
     wall = max(o["wall_s"] for o in out)
     simulated = sum(o["simulated_s"] for o in out)
@@ -75,7 +78,7 @@ def main(argv=None) -> int:
 
     result = {
         "processes": args.processes, "task": args.task, "episodes_per_process": args.episodes,
-        "episode_seconds": args.seconds, "simulated_robot_s": round(simulated, 3), "wall_s": round(wall, 3),
+        "episode_seconds": args.seconds, "dynamics": args.dynamics, "simulated_robot_s": round(simulated, 3), "wall_s": round(wall, 3),
         "robot_s_per_s": round(simulated / wall, 2),
         "robot_s_per_s_per_process": round(simulated / wall / args.processes, 3),
         "setup_s_max": round(max(o["setup_s"] for o in out), 2), "launch_to_end_s": round(max(o["t_end"] for o in out) - t0, 2),

@@ -117,8 +117,9 @@ def _run_rows(folder: pathlib.Path, tasks: list, episodes: int, seconds: float) 
     file is missing or malformed, holds another protocol, or lacks a row of some task's terrains and shifts."""
     run = _read_run(folder, "--merge-from", episodes, seconds)
     have = {(r["policy"], r["terrain"], r["dynamics"]) for r in run["rows"]}
+    native = {(r["policy"], r["terrain"]) for r in run["rows"] if r.get("backend") == "mujoco"}
     missing = [f"{t} {ter} {lab}" for t in tasks for ter in TERRAINS[t] for lab in SHIFTS if (t, ter, lab) not in have
-               and any(r["backend"] == "mujoco" for r in run["rows"] if (r["policy"], r["terrain"]) == (t, ter))]
+               and (lab not in NATIVE_ONLY or (t, ter) in native)]  # an MJX-only run has no NATIVE_ONLY row
     if missing:
         common.fail(f"--merge-from: {folder / 'results.json'} lacks {len(missing)} row(s) of --policies, e.g. {missing[0]}")
     return dict(run, rows=[r for r in run["rows"] if r["policy"] in tasks],

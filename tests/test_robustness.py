@@ -66,3 +66,33 @@ def test_merge_into_a_folder_it_cannot_merge_is_refused_before_measuring(tmp_pat
     with pytest.raises(SystemExit) as e:
         mod.main(["--policies", "command", "--merge-into", str(tmp_path)])
     assert e.value.code == 2 and "--merge-into: cannot read" in capsys.readouterr().err
+
+
+def test_the_finer_step_shifts_run_natively_only_and_the_report_marks_their_mjx_cells(tmp_path, experiment_script,
+                                                                                       monkeypatch):
+    """--backend both: the MJX evaluation gets no timestep_ms shift (evaluation refuses it there), the native one
+    every shift; the report shows '-' where MJX has no row."""
+    import types
+
+    import numpy as np
+
+    mod = experiment_script("robustness")
+    import mjx_digit.evaluation as evaluation
+
+    assert mod.NATIVE_ONLY and all("timestep_ms" in mod.SHIFTS[lab] for lab in mod.NATIVE_ONLY)
+    seen = []
+
+    def fake_run(policy, scenarios, episodes, seconds, backend="mjx", **kw):
+        seen.append((backend, [sc.dynamics for sc in scenarios]))
+        s = len(scenarios)
+        return types.SimpleNamespace(episodes={"success": np.ones((s, episodes)), "distance_m": np.full((s, episodes), 9.0)},
+                                     summaries=[{"success_rate": 1.0}] * s, ground="flat")
+
+    monkeypatch.setattr(evaluation, "run", fake_run)
+    out = tmp_path / "robustness"
+    assert mod.main(["--policies", "command", "--backend", "both", "--out", str(out)]) == 0
+    by = dict(seen)
+    assert by["mujoco"] == list(mod.SHIFTS.values())
+    assert by["mjx"] == [spec for lab, spec in mod.SHIFTS.items() if lab not in mod.NATIVE_ONLY]
+    line = next(l for l in mod.report(tmp_path).splitlines() if l.startswith("| command | flat | mjx |"))
+    assert line.count(" - ") == len(mod.NATIVE_ONLY) and "1.00" in line
