@@ -19,13 +19,13 @@ PASSIVE = ("shin", "tarsus")  # measured, unactuated leg joints (encoders), per 
 # Motor torque limits (N m) in ACTUATED order, both legs: the model's actuator ctrlrange
 # (tests/test_deploy.py checks they agree), for the robot side, which has no model to read them from.
 MOTOR_TORQUE_LIMIT = (126.7, 79.2, 216.9, 231.3, 80.0, 25.0)
-# Digit's leg motors at the joint (../shared/digit_facts.md, section 4: no-load motor speed / gear): rad/s at
-# which a motor's torque falls to zero; full torque up to half of it (actuator.py). Toe pitch and roll: the
-# toe motors' 11.5 rad/s (their linkage is near 1:1 about the stand pose).
 # s, the model's simulation timestep (digit.xml's <option>; training, MJX and native evaluation run at it).
 # Native evaluation may run finer (`--dynamics timestep_ms=...`, randomize.SPEC_KEYS): the robot's motor loop
 # runs at 1-2 kHz, and MuJoCo simulates a contact time constant no shorter than two timesteps.
 SIM_TIMESTEP = 0.004
+# Digit's leg motors at the joint (../shared/digit_facts.md, section 4: no-load motor speed / gear): rad/s at
+# which a motor's torque falls to zero; full torque up to half of it (actuator.py). Toe pitch and roll: the
+# toe motors' 11.5 rad/s (their linkage is near 1:1 about the stand pose).
 MOTOR_NO_LOAD_SPEED = (4.58, 7.33, 8.51, 8.51, 11.52, 11.52)
 
 
