@@ -24,3 +24,9 @@ $PY experiments/at_target.py --policy slope --kind decline --value -20 --seeds 0
 for dyn in "" timestep_ms=0.5 timestep_ms=0.5,contact_s=0.005; do
   $PY experiments/bench_native.py 1 --task stair --episodes 2 --seconds 20 ${dyn:+--dynamics $dyn}
 done
+# the sim-to-sim gate's episodes (gate/: 32 x 20 s of the training set, seed 0) at 0.5 ms with the 0.005 s contact
+for t in slope stair command; do
+  ter=train:$t; [ $t = command ] && ter=flat
+  $PY -m mjx_digit.evaluate --policy experiments/policies/$t.npz --terrain $ter --seconds 20 --episodes 32 --backend mujoco \
+    --workers $W --json --dynamics timestep_ms=0.5,contact_s=0.005 > $OUT/gate_$t.json
+done
