@@ -23,6 +23,16 @@ def test_counts_per_seed_pool_and_merge(experiment_script, tmp_path):
     assert at.main(["--policy", "stair", "--kind", "stair_down", "--value", "0", "--seeds", "2", *base]) == 0
     doc = json.load(open(out / "results.json"))
     assert [(e["kind"], [r["seed"] for r in e["per_seed"]]) for e in doc["entries"]] == [("forward", [3]), ("stair_down", [2])]
+    # under a dynamics shift the same point is an entry of its own, which the targets table does not read
+    assert at.main(["--policy", "stair", "--kind", "stair_down", "--value", "0", "--seeds", "2", "--dynamics", "timestep_ms=1",
+                    *base]) == 0
+    doc = json.load(open(out / "results.json"))
+    assert [(e["kind"], e.get("dynamics", "")) for e in doc["entries"]] == [("forward", ""), ("stair_down", ""),
+                                                                            ("stair_down", "timestep_ms=1")]
+    shifted = doc["entries"][-1]
+    assert shifted["ok"] == 2 and shifted["per_seed"][0]["distance_m_mean"] != doc["entries"][1]["per_seed"][0]["distance_m_mean"]
+    targets = experiment_script("targets")
+    assert targets._at_target(doc, "stair", "stair_down", 0.0) is doc["entries"][1]
 
 
 @pytest.mark.parametrize("argv", [
@@ -33,6 +43,7 @@ def test_counts_per_seed_pool_and_merge(experiment_script, tmp_path):
     ["--policy", "command", "--kind", "forward", "--value", "0.5", "--seeds", "1,1"],
     ["--policy", "command", "--kind", "forward", "--value", "0.5", "--backend", "mjx"],
     ["--policy", "command", "--kind", "forward", "--value", "0.5", "--seed", "3"],  # --seeds, not the common --seed
+    ["--policy", "command", "--kind", "forward", "--value", "0.5", "--dynamics", "contact_s=0.005"],  # simulated as 0.008 s
 ])
 def test_bad_input_exits_2_and_writes_nothing(experiment_script, tmp_path, argv):
     at = experiment_script("at_target")
