@@ -30,3 +30,9 @@ for t in slope stair command; do
   $PY -m mjx_digit.evaluate --policy experiments/policies/$t.npz --terrain $ter --seconds 20 --episodes 32 --backend mujoco \
     --workers $W --json --dynamics timestep_ms=0.5,contact_s=0.005 > $OUT/gate_$t.json
 done
+# the targets' push rows (120 N, 0.1 s at 4 s, walking in place, 16 x 10 s) at 0.5 ms with the 0.005 s contact
+# (collected into pushes.json), then stronger side pushes at both steps (push_strength.json, its "command")
+for t in slope stair command; do for d in 0 90 270; do
+  $PY -m mjx_digit.evaluate --policy experiments/policies/$t.npz --terrain flat --speed 0 --seconds 10 --episodes 16 \
+    --push 120,0.1,$d,4 --backend mujoco --workers $W --json --dynamics timestep_ms=0.5,contact_s=0.005
+done; done
