@@ -172,7 +172,6 @@ def from_spec(spec: str, n_body: int, n_dof: int, friction: float, timestep: flo
     """The Dynamics (NumPy) of a spec; keys not given keep the model's value (friction, timeconst: its foot
     pairs' friction and solref time constant; timestep: its simulation step, s, unless the spec sets
     timestep_ms, which apply_native's `timestep` then sets and the delay is counted in)."""
-
     import numpy as np
 
     v = parse_spec(spec)
