@@ -155,7 +155,7 @@ def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command
                                              "command": command, "policy_sha256": sha256})
     keys = list(dict.fromkeys(k for r in rows for k in r))  # merged runs may carry different metrics
     common.write_csv(out / "results.csv", [{k: r.get(k) for k in keys} for r in rows])
-    fig, ax = common.figure(figsize=(9, 4))
+    fig, ax = common.figure(figsize=(11, 4.5))
     labels = list(SHIFTS)
     groups = sorted({(r["policy"], r["terrain"], r["backend"]) for r in rows}, key=str)
     width = 0.8 / max(1, len(groups))
@@ -163,11 +163,11 @@ def _write(out: pathlib.Path, episodes: int, seconds: float, rows: list, command
         vals = [next((r["walked_rate"] for r in rows if (r["policy"], r["terrain"], r["backend"]) == key and r["dynamics"] == lab),
                      0.0) for lab in labels]  # MJX has no row of a NATIVE_ONLY shift
         ax.bar(np.arange(len(labels)) + g * width, vals, width, label=f"{key[0]} {key[1]} ({key[2]})")
-    ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=20)
+    ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=25, ha="right")
     ax.set_ylabel(f"walked ({episodes} x {seconds:g} s)")
     ax.set_ylim(0, 1.05)
     ax.axhline(0.8, color="k", lw=0.8, ls="--")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the bars, which reach 1.0
     common.save_figure(fig, out / "robustness.png")
 
 
