@@ -344,9 +344,10 @@ def run(policy_name: str, scenarios: Sequence[Scenario], episodes: int, seconds:
         accs, logs = _run_mjx(env, pol, keys, ters, command, rate, goal, pushes, log, max_batch, min_batch, dyn)
     else:
         qpos0 = _start_qpos(env, keys)
-        steps = [_spec_timestep(sc) for sc in scenarios for _ in range(episodes)]
+        steps = [_spec_timestep(sc) for sc in scenarios]  # member i plays scenario i // episodes
         jobs = [(policy_name, seconds, gnd, noise, fall_height, eval_cfg, qpos0[i], int(ters.family[i]), ters.params[i],
-                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i), robot_limits, steps[i]) for i in range(n)]
+                 command[i], rate[i], goal[i], pushes[i], log, _pick(dyn, i), robot_limits, steps[i // episodes])
+                for i in range(n)]
         if workers > 1:
             with multiprocessing.get_context("spawn").Pool(workers) as pool:
                 out = pool.map(_native_job, jobs, chunksize=1)

@@ -65,7 +65,8 @@ def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes,
     import jax.numpy as jnp
 
     limit = jnp.asarray(ix.ctrl_limit)
-    pose_lag_steps(timestep, cfg)
+    if pose_lag_steps(timestep, cfg) != 1:  # the scan below keeps the measurement of one step back
+        raise ValueError(f"pose_lag {cfg.pose_lag} s must be one simulation step ({timestep} s)")
 
     def sub(carry, i):
         (d, w_abs, w_pos), _ = carry
@@ -89,11 +90,13 @@ def simulate_mjx(mx, d, jc, ix: Indices, cfg: ControlConfig, n_sub: int, pushes,
 
 
 def pose_lag_steps(timestep: float, cfg: ControlConfig) -> int:
-    """Simulation steps of ControlConfig.pose_lag; the simulators implement one step (the measurement at
-    the start of a control step's last simulation step)."""
-    if abs(cfg.pose_lag - timestep) > 1e-9:
-        raise ValueError(f"pose_lag {cfg.pose_lag} s must be one simulation step ({timestep} s)")
-    return 1
+    """Simulation steps of ControlConfig.pose_lag, a whole number >= 1 (else ValueError). MJX's episode
+    implements one (the measurement at the start of a control step's last simulation step); the native one
+    any, the robot's controller keeping the pose of that many torques() calls ago (deploy.py)."""
+    n = round(cfg.pose_lag / timestep)
+    if n < 1 or abs(n * timestep - cfg.pose_lag) > 1e-9:
+        raise ValueError(f"pose_lag {cfg.pose_lag} s is not a whole number of simulation steps ({timestep} s)")
+    return n
 
 
 def mjx_step(mx, d):
@@ -134,10 +137,7 @@ def native_episode(m: mujoco.MjModel, env: "Env", walker: Walker, qpos0, ter: te
     cfg = env.ctrl
     n_sub = n_substeps(m.opt.timestep, cfg)
     dt = float(m.opt.timestep)
-    # the robot's controller keeps the pose of ControlConfig.pose_lag / dt torques() calls ago (deploy.py), so
-    # any timestep dividing the lag runs here (MJX's episode implements one step: pose_lag_steps)
-    if abs(cfg.pose_lag / dt - round(cfg.pose_lag / dt)) > 1e-6 or round(cfg.pose_lag / dt) < 1:
-        raise ValueError(f"pose_lag {cfg.pose_lag} s is not a whole number of simulation steps ({dt} s)")
+    pose_lag_steps(dt, cfg)  # any whole number of steps: deploy.Controller keeps that many torques() calls
     deploy_cfg = dataclasses.replace(DeployConfig(), motor_dt=dt)
     if env.controller == "joint":  # the baseline's joint-space MLP (walker.M: its layers)
         from mjx_digit import joint_space
