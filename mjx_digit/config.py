@@ -213,9 +213,17 @@ class ControlConfig:
     # Action limits (left-equivalent): step length, ellipse yaw, x', y', z'. y' >= -0.06 keeps the swing
     # foot's inner edge off the midline, which is why the model needs no foot-foot contact pair; y' <= 0.3
     # lets the outer foot catch a sideways drift (with 0.15 the hand-tuned pi_command drifted out of 5 of
-    # 24 episodes of its training environment under lateral commands; with 0.3, 30 of 32).
+    # 24 episodes of its training environment under lateral commands; with 0.3, 30 of 32). y' <= 0.4 since
+    # session 46: a side push stronger than the targets' 120 N drove y' into 0.3, and where the outer foot could
+    # land no further out the robot sidestepped ever faster until it fell (pi_command's 175 N push to the left
+    # under the public model's 0.005 s contact at 0.5 ms: 3 of 16 walked; pi_slope's to the right at 4 ms: 0
+    # of 16). With 0.4 (the foot up to 0.53 m from the pelvis's midline, hip roll about 26 deg of its +-60):
+    # 16 of 16 in both, and on a held-out seed (native, 16 x 10 s, walking in place; BENCHMARKS.md "Room for
+    # the outer foot"). Screened 0.30 / 0.35 / 0.40 / 0.50 on pi_command's 175 and 200 N left pushes; 0.5
+    # recovered too but walked 1.8 m backwards doing it. The committed matrices were trained under 0.3 and
+    # carried over (recontrol); pi_stair keeps 0.3 (TASK_CONTROL) until its folders are measured with 0.4.
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
-    action_high: tuple = (0.40, 0.35, 0.25, 0.30, 0.06)
+    action_high: tuple = (0.40, 0.35, 0.25, 0.40, 0.06)
     # Step-length feed-forward (policy.act): where set (the terrain tasks: their training v_x^d), the step
     # length gets (v_x^d - this) / step_frequency on top of the policy's, so that the fixed step l0 = v_d / f
     # of their action offset follows the command. Without it pi_slope and pi_stair, trained at 0.2 m/s
@@ -380,7 +388,7 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True, **TERRAIN_LANDING},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0,
+                "stair": {"action_high": (0.40, 0.35, 0.25, 0.30, 0.06), "swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0,
                           "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
 
 

@@ -110,6 +110,29 @@ def test_big_lateral_push_knocks_over_and_force_is_logged_in_window():
     assert y[1, k] - y[0, k] > 0.05
 
 
+def test_room_for_the_outer_foot_recovers_a_side_push_the_old_limit_loses(monkeypatch, tmp_path):
+    """ControlConfig.action_high's y' (the lateral foot shift) at 0.4 m: pi_command walking in place takes a
+    200 N, 0.1 s push to the left under the public Digit model's 0.005 s contact (at 0.5 ms, which simulates
+    it); with the outer foot held to y' <= 0.3, the limit it was trained under, it sidesteps until it falls
+    (outer_foot/: 0 of 16 on seeds 0 and 1 at 0.3, 16 of 16 at 0.4)."""
+    from mjx_digit import config, evaluation
+
+    assert config.control_config("command").action_high[3] == pytest.approx(0.4)
+    sc = evaluation.Scenario(speed=0.0, pushes=("200,0.1,90,4",), dynamics="timestep_ms=0.5,contact_s=0.005")
+    now = evaluation.run(COMMAND, [sc], 2, 8.0, backend="mujoco", workers=1)
+    assert np.all(now.episodes["success"] == 1.0)
+    old = tuple(config.control_config("command").action_high[:3]) + (0.3, config.control_config("command").action_high[4])
+    monkeypatch.setitem(config.TASK_CONTROL["command"], "action_high", old)
+    # the committed file carries 0.4: evaluate a copy carrying the old limit (the controller checks the file)
+    from mjx_digit import export
+
+    path = tmp_path / "old_limit.npz"
+    export.recontrol(COMMAND, str(path), config.control_config("command"), "test: the limit before session 46")
+    then = evaluation.run(str(path), [sc], 2, 8.0, backend="mujoco", workers=1)
+    assert np.all(then.episodes["success"] == 0.0)
+    assert then.summaries[0]["vy_mean_mps"] > now.summaries[0]["vy_mean_mps"] + 0.2  # it ran away to the left
+
+
 @pytest.mark.parametrize("args, message", [
     (["recovery", "--magnitudes", ""], "empty list"),
     (["recovery", "--magnitudes", "0,abc"], "not a number"),
