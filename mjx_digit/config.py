@@ -221,7 +221,9 @@ class ControlConfig:
     # 16 of 16 in both, and on a held-out seed (native, 16 x 10 s, walking in place; BENCHMARKS.md "Room for
     # the outer foot"). Screened 0.30 / 0.35 / 0.40 / 0.50 on pi_command's 175 and 200 N left pushes; 0.5
     # recovered too but walked 1.8 m backwards doing it. The committed matrices were trained under 0.3 and
-    # carried over (recontrol); pi_stair keeps 0.3 (TASK_CONTROL) until its folders are measured with 0.4.
+    # carried over (recontrol): every target row's number as before but pi_command's sideways limit (0.477 ->
+    # >= 0.5 m/s), and of the push grid (push_recovery/) only two 200 N cells moved. pi_stair keeps 0.3 (TASK_CONTROL): its pushes held at 0.3 and its 15 cm climb, the thinnest row,
+    # read 56 of 64 with 0.4 against 57 (outer_foot/stair_15cm.txt); its folders were not rerun under 0.4.
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
     action_high: tuple = (0.40, 0.35, 0.25, 0.40, 0.06)
     # Step-length feed-forward (policy.act): where set (the terrain tasks: their training v_x^d), the step
