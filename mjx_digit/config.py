@@ -222,8 +222,9 @@ class ControlConfig:
     # the outer foot"). Screened 0.30 / 0.35 / 0.40 / 0.50 on pi_command's 175 and 200 N left pushes; 0.5
     # recovered too but walked 1.8 m backwards doing it. The committed matrices were trained under 0.3 and
     # carried over (recontrol): every target row's number as before but pi_command's sideways limit (0.477 ->
-    # >= 0.5 m/s), and of the push grid (push_recovery/) only two 200 N cells moved. pi_stair keeps 0.3 (TASK_CONTROL): its pushes held at 0.3 and its 15 cm climb, the thinnest row,
-    # read 56 of 64 with 0.4 against 57 (outer_foot/stair_15cm.txt); its folders were not rerun under 0.4.
+    # >= 0.5 m/s), and of the push grid (push_recovery/) only two 200 N cells moved. pi_stair keeps 0.3
+    # (TASK_CONTROL): its pushes held at 0.3, and its 15 cm climb, the thinnest row, read 56 of 64 with 0.4
+    # against 57 (outer_foot/stair_15cm.txt); its folders were not rerun under 0.4.
     action_low: tuple = (-0.40, -0.35, -0.25, -0.06, -0.08)
     action_high: tuple = (0.40, 0.35, 0.25, 0.40, 0.06)
     # Step-length feed-forward (policy.act): where set (the terrain tasks: their training v_x^d), the step
@@ -390,8 +391,10 @@ TASK_CONTROL = {"slope": {"step_frequency": 2.5, "step_feedforward_speed": TERRA
                           "landing_on_plane": True, **TERRAIN_LANDING},
                 "command": {"lateral_feedforward": 0.25, "startup_seconds": 0.4, "step_frequency": 2.5,
                             "first_step_rate": 2.0},
-                "stair": {"action_high": (0.40, 0.35, 0.25, 0.30, 0.06), "swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0,
-                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13}}
+                "stair": {"swing_height": 0.24, **TERRAIN_LANDING, "climb_lead": 0.75, "climb_frequency": 3.0,
+                          "step_frequency": 2.5, "step_feedforward_speed": TERRAIN_SPEED, "step_feedforward_gain": 1.13,
+                          # y' <= 0.3, the limit before session 46 (ControlConfig.action_high says why)
+                          "action_high": (0.40, 0.35, 0.25, 0.30, 0.06)}}
 
 
 def control_config(task: str) -> ControlConfig:

@@ -121,8 +121,8 @@ def test_room_for_the_outer_foot_recovers_a_side_push_the_old_limit_loses(monkey
     sc = evaluation.Scenario(speed=0.0, pushes=("200,0.1,90,4",), dynamics="timestep_ms=0.5,contact_s=0.005")
     now = evaluation.run(COMMAND, [sc], 2, 8.0, backend="mujoco", workers=1)
     assert np.all(now.episodes["success"] == 1.0)
-    old = tuple(config.control_config("command").action_high[:3]) + (0.3, config.control_config("command").action_high[4])
-    monkeypatch.setitem(config.TASK_CONTROL["command"], "action_high", old)
+    high = config.control_config("command").action_high
+    monkeypatch.setitem(config.TASK_CONTROL["command"], "action_high", (*high[:3], 0.3, high[4]))
     # the committed file carries 0.4: evaluate a copy carrying the old limit (the controller checks the file)
     from mjx_digit import export
 
