@@ -62,13 +62,9 @@ def test_the_rate_travels_in_the_policy_file_and_a_mismatch_is_refused(tmp_path)
         export.check_controller(COMMAND, pol, dataclasses.replace(ctrl, first_step_rate=1.0))
     off = tmp_path / "command_rate1.npz"
     changed = export.recontrol(COMMAND, str(off), dataclasses.replace(ctrl, first_step_rate=1.0), "a test")
-    # the file predates the swing-target shapes (session 39), the climbing lead (42) and the climbing frequency
-    # (43, written empty: off): recontrol writes them too, as changes from None
-    assert changed.pop("first_step_rate") == [2.0, 1.0]
-    assert changed.pop("climb_rise") == [None, pytest.approx([0.08, 0.15])]
-    assert changed.pop("climb_decay") == [None, pytest.approx(0.8)]
-    assert changed == {"swing_touchdown_sweep": [None, 0.0], "soft_landing": [None, False], "climb_lead": [None, 1.0],
-                       "climb_frequency": [None, []]}
+    # session 46's recontrol (y' <= 0.4) wrote every field the file had predated (the swing-target shapes, the
+    # climbing lead and frequency): only the rate changes now
+    assert changed == {"first_step_rate": [2.0, 1.0]}
     assert float(export.load_policy(str(off)).first_step_rate) == 1.0
 
 
